@@ -18,7 +18,6 @@ counter) to close that gap.
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 import time
 from pathlib import Path
@@ -45,15 +44,6 @@ SIM_RUNS = [
 ]
 
 
-def _tickgen():
-    path = REPO / "tests" / "emulation" / "tickgen.py"
-    spec = importlib.util.spec_from_file_location("bench_tickgen", path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def _pct(x: float) -> str:
     return f"{100 * x / PERIOD:5.2f}%"
 
@@ -73,7 +63,7 @@ def test_cycle_cost(tmp_path):
     for name, fault, duration in SIM_RUNS:
         path = em.record_scenario(name, tmp_path / f"{name}-{fault}.ticks", duration, fault)
         runs.append((f"sim {name} {fault}", name, fault, path))
-    gen = _tickgen()
+    import tickgen as gen
     for name, sc in gen.SCENARIOS.items():
         sc.duration_s = max(sc.duration_s, 4.0)
         path = tmp_path / f"gen-{name}.ticks"

@@ -14,7 +14,7 @@ import math
 
 import pytest
 
-from rfv.firmware.rate_compare import compare, rocking_terms
+from rate_compare import compare, rocking_terms
 
 HALF_PI = math.pi / 2
 SIGNALS = {

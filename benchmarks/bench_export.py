@@ -22,10 +22,9 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests" / "host"))
 
-from hostframes import stream_bytes  # noqa: E402
-from hostsupport import RFV_MAIN, rfv_env  # noqa: E402
+from hostframes import stream_bytes
+from hostsupport import RFV_MAIN, rfv_env
 
 BLOCK = 16384  # frames: 16384 x 20 ticks = 5 x 65536 (t_board), 64 x 256 (seq)
 REPEATS = 110  # 110 x 16384 = 1 802 240 samples = 3604.5 s

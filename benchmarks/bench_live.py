@@ -11,17 +11,15 @@ user+system time / wall time, from /proc/PID/stat, after the window has filled.
 from __future__ import annotations
 
 import os
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests" / "host"))
 
-from hostframes import FrameSender  # noqa: E402
-from hostsupport import Pty, rfv_start  # noqa: E402
+from hostframes import FrameSender
+from hostsupport import Pty, rfv_start
 
 TICK = os.sysconf("SC_CLK_TCK")
 

@@ -6,7 +6,7 @@ Measured in the same run: real time (3 s, the baseline), lockstep in process (th
 physics, encoder plans and VN-100 output a block at a time, one C call per period), the
 tick-by-tick reference path (``SimBoard.tick_by_tick``: encoders sampled and the core called per
 tick, the same bytes), lockstep with the physics in a child process, and lockstep through the
-file sink of ``rfv sil --out`` (hil.runner). Lockstep factors are the median and the best of
+file sink of ``rfv sil --out`` (rfv.sil.runner). Lockstep factors are the median and the best of
 three 4 s runs (the machine is shared: the best is the idle-core figure, the median what a
 loaded machine gives); the load average is printed with them.
 
@@ -19,8 +19,8 @@ import time
 
 import pytest
 
-from hil import runner, scenarios
-from hil.board import BoardConfig, SimBoard
+from rfv.sil import runner, scenarios
+from rfv.sil.board import BoardConfig, SimBoard
 
 
 def _board(**kw):
@@ -66,7 +66,7 @@ def test_bench_sil_lockstep_factor(tmp_path):
           f"process {med:.1f}x median, {best:.1f}x best = {med / rt.factor:.1f} / {best / rt.factor:.1f} times the "
           f"real-time run (>= 50x required); tick-by-tick reference path {ref_med:.1f}x / {ref_best:.1f}x "
           f"(block path {med / ref_med:.2f}x faster); physics in a child process {par_med:.1f}x / {par_best:.1f}x; "
-          f"through the file sink (hil.runner, 8 s) {rep.factor:.1f}x")
+          f"through the file sink (rfv.sil.runner, 8 s) {rep.factor:.1f}x")
 
 
 @pytest.mark.slow

@@ -1,5 +1,5 @@
 """The block (vectorised) paths of the simulated board give the same results as the
-tick-by-tick reference code: hil.sensors.encoder.EncoderPlan against QuadratureEncoder.sample,
+tick-by-tick reference code: rfv.sil.sensors.encoder.EncoderPlan against QuadratureEncoder.sample,
 and a whole lockstep run of SimBoard against its tick-by-tick reference path."""
 
 import math
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hil.sensors.encoder import EncoderPlan, QuadratureEncoder
+from rfv.sil.sensors.encoder import EncoderPlan, QuadratureEncoder
 
 
 def _truth(n_nodes, dt, rng):
@@ -48,10 +48,10 @@ def test_encoder_plan_equals_tick_by_tick_sample(substeps, with_rates):
 
 
 def _fault_cfg(**kw):
-    from hil import scenarios
-    from hil.board import BoardConfig
-    from hil.radio import LinkFaults
-    from hil.sensors.vn100 import Vn100Faults
+    from rfv.sil import scenarios
+    from rfv.sil.board import BoardConfig
+    from rfv.sil.radio import LinkFaults
+    from rfv.sil.sensors.vn100 import Vn100Faults
     sc = scenarios.get("lift-off")
     p = scenarios.params_for(sc, None)
     return BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), seed=8,
@@ -64,7 +64,7 @@ def _fault_cfg(**kw):
 
 @pytest.mark.parametrize("kw", [dict(), dict(xbee="api", laptop_api=True, split_probability=0.05, substeps=2, block=7)])
 def test_board_block_path_equals_tick_by_tick_reference(kw):
-    from hil.board import SimBoard
+    from rfv.sil.board import SimBoard
     out = []
     for reference in (False, True):
         b = SimBoard(_fault_cfg(**kw))
@@ -84,8 +84,8 @@ def test_plant_advance_many_equals_advance(substeps):
     """Plant.advance_many (zero-input rolling: one rfv.model.simulate.rk4_steps block, wheel rates
     from its rates) gives the rows of period-by-period Plant.advance (rk4_step one sub-step at a
     time, dynamics.wheel_rates), float for float."""
-    from hil import scenarios
-    from hil.plant import Plant
+    from rfv.sil import scenarios
+    from rfv.sil.plant import Plant
     sc = scenarios.get("yaw-kick")
     p = scenarios.params_for(sc, None)
     a = Plant(p, sc.s0(), None, substeps=substeps)

@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from hil import scenarios
-from hil.board import BoardConfig, SimBoard
-from hil.plant import Plant, TRUTH_COLUMNS
+from rfv.sil import scenarios
+from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.plant import Plant, TRUTH_COLUMNS
 from rfv.model.simulate import simulate
 
 RFV = [sys.executable, "-c", "import sys; from rfv.cli import main; sys.exit(main(sys.argv[1:]))"]
@@ -75,13 +75,13 @@ def test_tick_file_recording_replays_to_the_same_bytes(tmp_path):
     from rfv.firmware.tickfile import read, replay_host
 
     path = tmp_path / "kick.tick"
-    from hil.sensors.vn100 import Vn100Faults
+    from rfv.sil.sensors.vn100 import Vn100Faults
     b = _board(seed=5, tickfile=path, vn_faults=Vn100Faults(crc_error_windows=[(0.2, 0.25)]),
                glitches=[(2, 0.3, 4000, True)])
     data = b.run(0.6)
     b.close()
     tf = read(path)
-    assert tf.ticks == 300 and tf.meta["source"] == "hil.board" and tf.meta["seed"] == 5
+    assert tf.ticks == 300 and tf.meta["source"] == "rfv.sil.board" and tf.meta["seed"] == 5
     rep = replay_host(tf)
     assert rep.take_mismatches == 0
     assert rep.radio == data  # transparent XBee pair: the port bytes are the core's bytes

@@ -1,7 +1,7 @@
 """HIL tests: the real firmware core on the simulated board, read through a pseudo-terminal with
 pyserial and decoded with the host's StreamDecoder, exactly as a real port is read.
 
-Bounds (per telemetry sample, derived from the simulated sensor levels, hil/sensors/vn100.py,
+Bounds (per telemetry sample, derived from the simulated sensor levels, host/rfv/sil/sensors/vn100.py,
 and the resolutions; `ins_fresh` samples only):
 
 * age of the VN-100 sample at the tick <= AGE_MAX = 1/800 s (output spacing) + 0.2 ms (sensor
@@ -28,13 +28,13 @@ import math
 import numpy as np
 import pytest
 
-from hil import scenarios
-from hil.board import BoardConfig
-from hil.hiltools import run_over_pty, wrap
-from hil.plant import TRUTH_COLUMNS as C
-from hil.radio import LinkFaults
-from hil.sensors.frames import DEFAULT_MOUNTING, cz
-from hil.sensors.vn100 import Vn100Faults, Vn100Noise
+from rfv.sil import scenarios
+from rfv.sil.board import BoardConfig
+from hiltools import run_over_pty, wrap
+from rfv.sil.plant import TRUTH_COLUMNS as C
+from rfv.sil.radio import LinkFaults
+from rfv.sil.sensors.frames import DEFAULT_MOUNTING, cz
+from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise
 from rfv.protocol import codec
 from rfv.protocol import generated as g
 

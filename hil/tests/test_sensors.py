@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from hil.sensors import frames
-from hil.sensors.encoder import QuadratureEncoder
-from hil.sensors.vn100 import (Vn100Faults, Vn100Noise, Vn100Sim, ascii_message, nmea_checksum,
+from rfv.sil.sensors import frames
+from rfv.sil.sensors.encoder import QuadratureEncoder
+from rfv.sil.sensors.vn100 import (Vn100Faults, Vn100Noise, Vn100Sim, ascii_message, nmea_checksum,
                                parse_binary_packet, vn_crc)
 
 

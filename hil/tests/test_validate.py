@@ -6,9 +6,9 @@ import sys
 
 import pytest
 
-from hil import scenarios
-from hil.board import BoardConfig, SimBoard
-from hil.sensors.vn100 import Vn100Noise
+from rfv.sil import scenarios
+from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.sensors.vn100 import Vn100Noise
 from rfv.validate.compare import compare
 
 RFV = [sys.executable, "-c", "import sys; from rfv.cli import main; sys.exit(main(sys.argv[1:]))"]

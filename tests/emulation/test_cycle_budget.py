@@ -11,15 +11,13 @@ benchmarks/bench_cycle_cost.py prints the full distribution.
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pytest
 
 from rfv.firmware import emulate as em
 
-tickgen = sys.modules["emulation_tickgen"]  # loaded by this folder's conftest.py
-SIM_CASES = sys.modules["emulation_sim_cases"].SIM_CASES
+import tickgen
+from sim_cases import SIM_CASES
 
 BUDGET_FRACTION = 0.05
 BUDGET = int(BUDGET_FRACTION * em.STM32_CYCLES_PER_PERIOD)  # 21,600

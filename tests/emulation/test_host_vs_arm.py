@@ -28,8 +28,6 @@ orders of magnitude below a quantum, so a quantised value can only change if it 
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pytest
 
@@ -37,8 +35,8 @@ from rfv.firmware import emulate as em
 from rfv.firmware import tickfile as tf
 from rfv.protocol.bulk import decode_bytes
 
-tickgen = sys.modules["emulation_tickgen"]  # loaded by this folder's conftest.py
-SIM_CASES = sys.modules["emulation_sim_cases"].SIM_CASES
+import tickgen
+from sim_cases import SIM_CASES
 
 STATE_ABS_BOUND = 1e-12  # SI units (rad, rad/s, m/s, s); the observed maximum is about 2e-14
 

@@ -5,7 +5,7 @@ bytes for the VN-100 and the radio every period and end in the same state."""
 
 import numpy as np
 
-from hil.sensors.vn100 import Vn100Sim
+from rfv.sil.sensors.vn100 import Vn100Sim
 import ctypes
 
 from rfv.firmware.core import BoardPeriodIO, FirmwareCore

@@ -6,8 +6,8 @@ test_contact_flag_follows_liftoff_and_touchdown.)"""
 import numpy as np
 import pytest
 
-from hil import scenarios
-from hil.board import BoardConfig, SimBoard
+from rfv.sil import scenarios
+from rfv.sil.board import BoardConfig, SimBoard
 from rfv.firmware.core import default_config
 from rfv.protocol import generated as g
 from rfv.protocol.stream import StreamDecoder

@@ -7,7 +7,7 @@ import pytest
 
 from rfv.errors import RfvError
 from rfv.firmware.core import FirmwareCore, config_bytes, config_hash, fnv1a32, make_config
-from hil.sensors.vn100 import Vn100Faults, Vn100Sim, binary_packet
+from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Sim, binary_packet
 from rfv.model.params import load_params
 from rfv.protocol.codec import encode_frame
 from rfv.protocol.generated import CommandCode
@@ -15,7 +15,7 @@ from rfv.protocol.stream import decode_all
 
 
 def run_ticks(core, n, t0_us=0, vn=None, packet=None, period=2000):
-    """n periods; ``vn`` (hil.sensors.vn100.Vn100Sim) answers what the core sends it, its
+    """n periods; ``vn`` (rfv.sil.sensors.vn100.Vn100Sim) answers what the core sends it, its
     replies arriving before the next tick (as on the simulated board)."""
     out = b""
     for k in range(1, n + 1):

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from rfv.firmware.rate_compare import compare, rocking_terms
+from rate_compare import compare, rocking_terms
 
 H = math.pi / 2
 

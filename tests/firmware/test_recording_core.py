@@ -2,8 +2,8 @@
 through RecordingCore (the board's radio UART takes at most its per-period byte budget) replays
 into a fresh host core with the identical radio and VN-100 streams."""
 
-from hil import scenarios
-from hil.board import BoardConfig, SimBoard
+from rfv.sil import scenarios
+from rfv.sil.board import BoardConfig, SimBoard
 from rfv.firmware import tickfile as tf
 from rfv.firmware.core import FirmwareCore
 from rfv.firmware.tickfile import RecordingCore

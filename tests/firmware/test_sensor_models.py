@@ -1,13 +1,13 @@
 """The small additions to the simulated board's sensors that the firmware tests use
-(hil/sensors/*): the fixed-value VN-100 packet and the channel-A-rising capture mode."""
+(host/rfv/sil/sensors/*): the fixed-value VN-100 packet and the channel-A-rising capture mode."""
 
 import math
 
 import numpy as np
 import pytest
 
-from hil.sensors.encoder import EncoderPlan, QuadratureEncoder
-from hil.sensors.vn100 import Vn100Sim, binary_packet, parse_binary_packet, vn_crc
+from rfv.sil.sensors.encoder import EncoderPlan, QuadratureEncoder
+from rfv.sil.sensors.vn100 import Vn100Sim, binary_packet, parse_binary_packet, vn_crc
 
 
 def test_binary_packet_layout_and_values():

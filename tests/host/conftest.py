@@ -1,17 +1,15 @@
-"""Fixtures of the host-suite tests (helpers are in hostsupport.py and hostframes.py)."""
+"""Fixtures of the host-suite tests (helpers are in tests/support: hostsupport.py, hostframes.py)."""
 
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # hostsupport, hostframes (importlib)
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
-from hostsupport import OUTPUT, Pty  # noqa: E402
+from hostsupport import OUTPUT, Pty
 
 
 @pytest.fixture

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from rfv_protocol_testkit import build_tool  # noqa: E402
+from rfv_protocol_testkit import build_tool
 
 
 @pytest.fixture(scope="session")

@@ -19,7 +19,7 @@ IC_OPTIONS = (("--sigma0", "sigma0", "yaw sigma [rad]"), ("--sigma-dot0", "sigma
 
 
 def register(subparsers) -> None:
-    from hil.scenarios import SCENARIOS
+    from rfv.sil.scenarios import SCENARIOS
 
     p = subparsers.add_parser("sil", help="run the simulated board onto a pseudo-terminal (or a file)",
                               description=__doc__.splitlines()[0])
@@ -49,8 +49,8 @@ def register(subparsers) -> None:
 
 
 def board_config_from_args(args):
-    from hil import scenarios
-    from hil.board import BoardConfig
+    from rfv.sil import scenarios
+    from rfv.sil.board import BoardConfig
 
     sc = scenarios.get(args.scenario)
     p = scenarios.params_for(sc, args.params)
@@ -75,14 +75,14 @@ def board_config_from_args(args):
 def write_truth(board, path) -> None:
     import numpy as np
 
-    from hil.plant import TRUTH_COLUMNS
+    from rfv.sil.plant import TRUTH_COLUMNS
 
     np.savetxt(path, board.truth(), delimiter=",", header=",".join(TRUTH_COLUMNS), comments="", fmt="%.10g")
 
 
 def run(args) -> int:
-    from hil import runner
-    from hil.board import SimBoard
+    from rfv.sil import runner
+    from rfv.sil.board import SimBoard
 
     cfg, duration = board_config_from_args(args)
     if args.out:

@@ -1,6 +1,6 @@
-"""The simulated board: physics (hil.plant), simulated sensors (hil.sensors), the real firmware
+"""The simulated board: physics (rfv.sil.plant), simulated sensors (rfv.sil.sensors), the real firmware
 core (host build of firmware/core via rfv.firmware.core.FirmwareCore) and the XBee pair
-(hil.radio), advanced one 2 ms period at a time.
+(rfv.sil.radio), advanced one 2 ms period at a time.
 
 Per period [t_{n-1}, t_n] (board time, s; the core sees now_us = round(t * 1e6)):
 
@@ -14,7 +14,7 @@ Per period [t_{n-1}, t_n] (board time, s; the core sees now_us = round(t * 1e6))
    queue (the rest waits, as in the UART's DMA queue), through the XBee pair to the port.
 
 Everything is seeded, and nothing reads a clock, so a run is a pure function of its
-configuration (lockstep determinism); real-time pacing is done by the caller (hil.runner).
+configuration (lockstep determinism); real-time pacing is done by the caller (rfv.sil.runner).
 """
 
 from __future__ import annotations
@@ -25,11 +25,11 @@ from typing import Callable
 
 import numpy as np
 
-from hil import plant as plant_mod
-from hil.radio import LinkFaults, XbeePair
-from hil.sensors.encoder import EncoderPlan, QuadratureEncoder
-from hil.sensors.frames import check_rotation
-from hil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Sim
+from rfv.sil import plant as plant_mod
+from rfv.sil.radio import LinkFaults, XbeePair
+from rfv.sil.sensors.encoder import EncoderPlan, QuadratureEncoder
+from rfv.sil.sensors.frames import check_rotation
+from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Sim
 from rfv.model.params import Params
 
 PERIOD_S = 0.002
@@ -43,7 +43,7 @@ class BoardConfig:
     s0: list  # rolling initial state, rfv.model.dynamics.STATE_NAMES
     body_inputs: Callable | None = None  # t -> (FzB, MxB, MyB, MzB)
     seed: int = 0
-    substeps: int = 1  # RK4 steps per period (see hil.plant: 1 = 2 ms is accurate; more is slower)
+    substeps: int = 1  # RK4 steps per period (see rfv.sil.plant: 1 = 2 ms is accurate; more is slower)
     xbee: str = "transparent"  # firmware xbee_mode: "transparent" | "api"
     laptop_api: bool | None = None  # laptop XBee in API mode (default: same as xbee == "api")
     firmware: dict = field(default_factory=dict)  # rfv_config overrides (rfv.firmware.core.make_config)
@@ -58,7 +58,7 @@ class BoardConfig:
     resets: list = field(default_factory=list)  # board (MCU) reset times [s]
     use_edges: bool = True
     block: int = 25  # periods integrated ahead at once (1 in real time for the lowest latency)
-    parallel_physics: bool = False  # integrate the plant in a child process (hil.physics_worker)
+    parallel_physics: bool = False  # integrate the plant in a child process (rfv.sil.physics_worker)
     scenario: str | None = None  # scenario whose inputs the child process rebuilds (body_inputs is not picklable)
     tickfile: object = None  # path: record every core call (rfv.firmware.tickfile)
     meta: dict = field(default_factory=dict)
@@ -84,7 +84,7 @@ class SimBoard:
         writer = None
         if cfg.tickfile is not None:
             from rfv.firmware.tickfile import TickWriter
-            meta = {"source": "hil.board", "seed": cfg.seed, **cfg.meta}
+            meta = {"source": "rfv.sil.board", "seed": cfg.seed, **cfg.meta}
             writer = TickWriter(self.fw_config, meta=meta, path=cfg.tickfile)
         self.writer = writer
         self.core_obj = FirmwareCore(self.fw_config)
@@ -119,7 +119,7 @@ class SimBoard:
         if cfg.parallel_physics and cfg.body_inputs is not None and cfg.scenario is None:
             raise ValueError("parallel_physics with inputs needs the scenario name (inputs are rebuilt in the child)")
         if cfg.parallel_physics:
-            from hil.physics_worker import PhysicsWorker
+            from rfv.sil.physics_worker import PhysicsWorker
             self.worker = PhysicsWorker(p, cfg.s0, cfg.scenario, self.period, cfg.substeps, self.block)
         self.n = 0  # ticks done
         self.truth_rows: list[np.ndarray] = []  # truth at every tick (TRUTH_COLUMNS)

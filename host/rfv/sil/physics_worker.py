@@ -15,13 +15,13 @@ import multiprocessing as mp
 
 import numpy as np
 
-from hil.plant import TRUTH_COLUMNS, ModeEvent, Plant
+from rfv.sil.plant import TRUTH_COLUMNS, ModeEvent, Plant
 
 NCOL = len(TRUTH_COLUMNS)
 
 
 def _child(conn, params: dict, s0, scenario, period, substeps, block):
-    from hil import scenarios
+    from rfv.sil import scenarios
     from rfv.model.params import Params
 
     p = Params(**params)

@@ -18,7 +18,7 @@ given). While no edge occurs the previous pair is reported again. time_ns is mod
 same clock as now_us * 1000).
 
 ``capture="a_rising"`` models a cheaper capture of channel A's rising edge only (one edge per
-encoder cycle; used by the firmware's estimator comparison, rfv.firmware.rate_compare). Phase
+encoder cycle; used by the estimator comparison of tests/support/rate_compare.py). Phase
 model (phi = the counts before the floor): A is high for phi mod 4 in [0, 2), B for [1, 3); A
 rises when phi crosses 4k upwards (the counter is then 4k) or 4k + 2 downwards (the counter is
 then 4k + 1). The simulated board uses the default ``capture="all"``.

@@ -5,9 +5,9 @@ Used by tests/firmware/test_rate_estimator.py (short signal) and benchmarks/benc
 (long signals). Truth: the prescribed forward speed yF_dot(t) at each tick time. The wheel angles
 follow from the flat-ground rolling constraints (Eq. 60 with gamma = 0, omega_x = alpha_dot = 0):
 theta_dot_1 = -(yF_dot + L sigma_dot) / R, theta_dot_2 = -(yF_dot - L sigma_dot) / R.
-The encoders are the simulated board's (hil.sensors.encoder.QuadratureEncoder: x4 counter on a
+The encoders are the simulated board's (rfv.sil.sensors.encoder.QuadratureEncoder: x4 counter on a
 32-bit timer, edge capture found on the cubic Hermite interpolant between ``nodes_per_tick``
-exact samples of angle and rate per period); the VN-100 packets are hil.sensors.vn100's.
+exact samples of angle and rate per period); the VN-100 packets are rfv.sil.sensors.vn100's.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hil.sensors.encoder import QuadratureEncoder
-from hil.sensors.vn100 import binary_packet
+from rfv.sil.sensors.encoder import QuadratureEncoder
+from rfv.sil.sensors.vn100 import binary_packet
 from rfv.firmware.core import FirmwareCore, make_config
 
 # Forward speed [m/s] and yaw rate [rad/s]: sums of sines (amplitude, frequency Hz, phase).

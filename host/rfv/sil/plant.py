@@ -161,14 +161,14 @@ class Plant:
 
 def c_ib_rows(rows: np.ndarray) -> np.ndarray:
     """C_IB (n,3,3) of truth rows (sigma, gamma, alpha columns)."""
-    from hil.sensors.frames import c_ib
+    from rfv.sil.sensors.frames import c_ib
     i = TRUTH_COLUMNS.index
     return c_ib(rows[:, i("sigma")], rows[:, i("gamma")], rows[:, i("alpha")])
 
 
 def interpolator(rows: np.ndarray):
     """truth(times) -> (C_IB (n,3,3), omega_IB^B (n,3)) by linear interpolation between nodes."""
-    from hil.sensors.frames import c_ib
+    from rfv.sil.sensors.frames import c_ib
     i = TRUTH_COLUMNS.index
     tn = rows[:, 0]
     cols = [i("sigma"), i("gamma"), i("alpha"), i("wx"), i("wy"), i("wz")]

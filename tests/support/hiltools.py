@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import serial
 
-from hil import runner
-from hil.board import BoardConfig, SimBoard
-from hil.plant import TRUTH_COLUMNS
+from rfv.sil import runner
+from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.plant import TRUTH_COLUMNS
 from rfv.protocol.stream import StreamDecoder
 
 

@@ -1,13 +1,13 @@
 """A small closed-loop board for the emulation tests: records tick files of the host core.
 
 It plays the VN-100 (binary packets of the configured output at 800 Hz, per
-/work/prompts/frames.md and hil.sensors.vn100, whose Vn100Sim answers the core's register writes), two
+/work/prompts/frames.md and rfv.sil.sensors.vn100, whose Vn100Sim answers the core's register writes), two
 quadrature encoders with edge captures, a host sending commands, and a board CPU reporting a
 (made-up, deterministic) busy time per tick. The host core (FirmwareCore) is wrapped in
 RecordingCore, so the file holds exactly the calls made. Scenarios cover the faults of issue 7:
 VN-100 CRC errors, a silent VN-100, encoder glitches, plus commands and a non-default mounting.
 
-Independent of the simulated board (hil/board.py; only its sensor models are used): it exists so the host-vs-ARM comparison does not
+Independent of the simulated board (host/rfv/sil/board.py; only its sensor models are used): it exists so the host-vs-ARM comparison does not
 depend on the physics; the tests add the simulated board's own scenarios when available.
 """
 
@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hil.sensors.vn100 import Vn100Sim, binary_packet
+from rfv.sil.sensors.vn100 import Vn100Sim, binary_packet
 from rfv.firmware.core import FirmwareCore, make_config
 from rfv.firmware.tickfile import RecordingCore, TickWriter
 from rfv.protocol.codec import encode_frame

@@ -21,7 +21,7 @@ What the firmware sees, byte for byte:
   of the firmware skipping ASCII lines. Documented simplification.)
 
 Attitude from the truth (frames.md, inverse direction): C_NS = M^T C_IB T, yaw/pitch/roll the
-3-2-1 angles of C_NS, omega^S = M^T omega_IB^B (:mod:`hil.sensors.frames`).
+3-2-1 angles of C_NS, omega^S = M^T omega_IB^B (:mod:`rfv.sil.sensors.frames`).
 
 Noise (seeded ``numpy.random.Generator``), VN-100 datasheet levels (rugged/SMD, firmware 2.x):
 
@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hil.sensors.frames import DEFAULT_MOUNTING, c_ns_from_c_ib, check_rotation, euler321_from_matrix
+from rfv.sil.sensors.frames import DEFAULT_MOUNTING, c_ns_from_c_ib, check_rotation, euler321_from_matrix
 
 BASE_RATE_HZ = 800.0
 SYNC = 0xFA

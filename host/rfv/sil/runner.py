@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hil.board import SimBoard
+from rfv.sil.board import SimBoard
 
 
 class PtySink:

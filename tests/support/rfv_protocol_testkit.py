@@ -1,6 +1,6 @@
 """Helpers of the protocol tests: building the native C++ tools, frame builders.
 
-(A uniquely named module: tests/protocol/conftest.py puts this folder on sys.path.)
+(In tests/support, which pytest puts on its pythonpath.)
 """
 
 from __future__ import annotations

@@ -16,9 +16,9 @@ SIM_DURATION_S = 1.5
 
 def record_sim(case: str, path: Path, duration: float = SIM_DURATION_S) -> Path:
     """Runs the simulated board through SIM_CASES[case], recording its core calls to `path`."""
-    from hil import scenarios
-    from hil.board import BoardConfig, SimBoard
-    from hil.sensors.vn100 import Vn100Faults
+    from rfv.sil import scenarios
+    from rfv.sil.board import BoardConfig, SimBoard
+    from rfv.sil.sensors.vn100 import Vn100Faults
 
     name, extra = SIM_CASES[case]
     extra = dict(extra)
