@@ -22,7 +22,12 @@ set(RFV_CXX_FLAGS -fno-exceptions -fno-rtti -ffunction-sections -fdata-sections)
 
 # The portable core: the same list is used by the ARM build and platformio.ini (build_src_filter).
 set(RFV_CORE_SOURCES
+  core/src/allocation.cpp
+  core/src/arming.cpp
   core/src/config.cpp
+  core/src/control_loop.cpp
+  core/src/control_model.cpp
+  core/src/controller.cpp
   core/src/core.cpp
   core/src/encoder.cpp
   core/src/estimator.cpp

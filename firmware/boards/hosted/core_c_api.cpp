@@ -4,7 +4,9 @@
 // defined to N) the cores come from a static pool of N instead.
 #include <new>
 
+#include "rfv/allocation.hpp"
 #include "rfv/config.hpp"
+#include "rfv/control_model.hpp"
 #include "rfv/core.hpp"
 #include "rfv/core_c_api.h"
 #include "board_period.h"
@@ -15,6 +17,7 @@ struct rfv_core {
 };
 
 static_assert(sizeof(rfv_state) == 216, "rfv_state layout is part of the ABI");
+static_assert(sizeof(rfv_control_outputs) == 224, "rfv_control_outputs layout: host/rfv/firmware/core.py");
 static_assert(sizeof(void*) != 8 || sizeof(rfv_board_period_io) == 120,
               "rfv_board_period_io layout: host/rfv/firmware/core.py BoardPeriodIO");
 
@@ -109,6 +112,48 @@ void rfv_core_cpu_sample(rfv_core* core, uint32_t busy_cycles, uint32_t period_c
 
 void rfv_core_get_state(const rfv_core* core, rfv_state* out) {
     if (core && out) core->core.get_state(out);
+}
+
+void rfv_core_get_control(const rfv_core* core, rfv_control_outputs* o) {
+    if (!core || !o) return;
+    const rfv::ControlLoop& c = core->core.control();
+    const rfv::ControlRef& r = c.ref();
+    const double ref[8] = {r.yF_d, r.yF_dd, r.sigma, r.sigma_d, r.sigma_dd, r.alpha, r.alpha_d, r.alpha_dd};
+    const rfv::ControlOut& out = c.out();
+    for (int i = 0; i < 8; ++i) o->ref[i] = ref[i];
+    for (int i = 0; i < 4; ++i) {
+        o->demand[i] = out.demand[i];
+        o->achieved[i] = out.achieved[i];
+        o->thrust[i] = out.thrust[i];
+        o->pwm_us[i] = c.pwm_us()[i];
+    }
+    for (int i = 0; i < 3; ++i) {
+        o->s[i] = out.s[i];
+        o->gain[i] = out.gain[i];
+    }
+    o->arm_state = static_cast<uint8_t>(c.arming().state());
+    o->disarm_cause = static_cast<uint8_t>(c.arming().cause());
+    o->arm_refusal = static_cast<uint8_t>(c.arming().refusal());
+    o->arm_token = c.arming().token();
+    o->saturation = out.saturation;
+    o->mode = c.mode();
+}
+
+void rfv_core_set_control_mode(rfv_core* core, uint8_t mode) {
+    if (core) core->core.set_control_mode(mode);
+}
+
+void rfv_control_flat_inputs(const double in[8], double FzB, double out[3]) {
+    if (!in || !out) return;
+    static const rfv::RollingModel m = rfv::default_rolling_model();
+    rfv::flat_inputs(m, in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7], FzB, &out[0], &out[1], &out[2]);
+}
+
+uint8_t rfv_control_allocate(const double wrench[4], double thrust_cap, double out[4]) {
+    if (!wrench || !out) return 0;
+    const rfv::Allocation a = rfv::allocate(wrench, thrust_cap);
+    for (int i = 0; i < 4; ++i) out[i] = a.thrust[i];
+    return a.saturation;
 }
 
 size_t rfv_board_period(rfv_core* core, rfv_board_period_io* io) {

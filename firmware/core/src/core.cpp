@@ -65,6 +65,8 @@ void Core::reset() {
     radio_rx_overflows_ = 0;
     cpu_busy_ = cpu_period_ = 0;
     cpu_max_e4_ = cpu_load_e4_last_ = cpu_max_e4_last_ = 0;
+    control_.reset(hash_);
+    poll_us_ = 0;
 }
 
 size_t Core::feed_ins(const uint8_t* data, size_t len) {
@@ -106,6 +108,7 @@ void Core::poll(uint64_t now_us) {
     const size_t n = vn_config_.poll(now_us, cmd, sizeof cmd);
     if (n > 0) ins_tx_.push_all(reinterpret_cast<const uint8_t*>(cmd), n);
 
+    poll_us_ = now_us;
     while (radio_rx_.pop_one(&b)) {
         if (cfg_.xbee_mode == 1) {
             if (xbee_rx_.push(b)) {
@@ -130,17 +133,24 @@ void Core::on_host_byte(uint8_t b) {
 }
 
 void Core::handle_frame(const proto::FrameView& f) {
+    if (f.msg_id == proto::Reference::kId) {
+        proto::Reference ref;
+        if (proto::decode(f.payload, f.len, &ref)) control_.on_reference(ref, poll_us_);
+        else ++host_rx_errors_;
+        return;
+    }
     proto::Command cmd;
     if (f.msg_id != proto::Command::kId || !proto::decode(f.payload, f.len, &cmd)) {
         ++host_rx_errors_;  // a board-to-host message sent to the board
         return;
     }
     ++commands_;
+    control_.host_frame(poll_us_);
     proto::Ack ack;
     ack.code = cmd.code;
     ack.cmd_seq = f.seq;
     ack.result = proto::AckResult::OK;
-    bool send_cfg = false;
+    bool send_cfg = false, send_ctl = false;
     switch (cmd.code) {
         case proto::CommandCode::START_STREAM:
         case proto::CommandCode::STOP_STREAM:
@@ -163,6 +173,16 @@ void Core::handle_frame(const proto::FrameView& f) {
                 send_cfg = true;
             }
             break;
+        case proto::CommandCode::ARM:
+        case proto::CommandCode::DISARM:
+        case proto::CommandCode::KILL: {
+            // arming conditions as the last tick saw them
+            const bool contact = (flags_ & proto::TelemetryFlags::wheel_contact) != 0;
+            const bool ins_ok = (flags_ & proto::TelemetryFlags::ins_fresh) && !(flags_ & proto::TelemetryFlags::ins_fault);
+            ack.result = control_.command(cmd.code, cmd.arg, contact, ins_ok, poll_us_);
+            send_ctl = true;
+            break;
+        }
         default:
             ack.result = proto::AckResult::UNKNOWN_COMMAND;
             break;
@@ -170,6 +190,10 @@ void Core::handle_frame(const proto::FrameView& f) {
     send(ack, false);
     ++acks_sent_;
     if (send_cfg) send_config();
+    if (send_ctl) {
+        control_.take_changed();
+        send_control_status(poll_us_);
+    }
 }
 
 void Core::emit(const uint8_t* frame, size_t len, bool is_telemetry) {
@@ -246,6 +270,13 @@ void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_ca
     if (st == InsState::NotAnswering || st == InsState::ConfigRejected) flags |= proto::TelemetryFlags::ins_fault;
     if (glitch) flags |= proto::TelemetryFlags::encoder_glitch;
 
+    // closed loop (control_loop.hpp): arming rules, controller, allocation, ESC pulses
+    const ControlMeas meas{att_.e.sigma, att_.e.alpha, yF_dot_, att_.rates.sigma_dot, att_.rates.alpha_dot};
+    control_.stir(uint32_t(ins_.time_startup_ns));
+    control_.tick(now_us, cfg_.period_us * 1e-6, meas, contact_.contact(), fresh,
+                  (flags & proto::TelemetryFlags::ins_fault) != 0);
+    const bool control_changed = control_.take_changed();
+
     // 5. frames
     if (streaming_) {
         if (restarted_) flags |= proto::TelemetryFlags::streaming_restarted;
@@ -258,7 +289,16 @@ void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_ca
     if (++ticks_since_status_ >= ticks_per_status_) {
         ticks_since_status_ = 0;
         send_status(now_us);
+        send_control_status(now_us);
+    } else if (control_changed) {
+        send_control_status(now_us);
     }
+}
+
+void Core::send_control_status(uint64_t now_us) {
+    proto::ControlStatus s;
+    control_.fill_status(now_us, &s);
+    send(s, false);
 }
 
 void Core::send_telemetry(uint64_t now_us) {

@@ -93,7 +93,31 @@ class State(ctypes.Structure):
     ]
 
 
-assert ctypes.sizeof(Config) == 96 and ctypes.sizeof(State) == 216
+class ControlOutputs(ctypes.Structure):
+    """rfv_control_outputs of core_c_api.h (the closed loop after the last tick)."""
+
+    _fields_ = [
+        ("ref", ctypes.c_double * 8),
+        ("demand", ctypes.c_double * 4),
+        ("achieved", ctypes.c_double * 4),
+        ("thrust", ctypes.c_double * 4),
+        ("s", ctypes.c_double * 3),
+        ("gain", ctypes.c_double * 3),
+        ("pwm_us", ctypes.c_uint16 * 4),
+        ("arm_state", ctypes.c_uint8),
+        ("disarm_cause", ctypes.c_uint8),
+        ("arm_refusal", ctypes.c_uint8),
+        ("arm_token", ctypes.c_uint8),
+        ("saturation", ctypes.c_uint8),
+        ("mode", ctypes.c_uint8),
+    ]
+
+    def to_dict(self) -> dict:
+        return {name: (list(v) if isinstance(v, ctypes.Array) else v)
+                for name, v in ((n, getattr(self, n)) for n, _ in self._fields_)}
+
+
+assert ctypes.sizeof(Config) == 96 and ctypes.sizeof(State) == 216 and ctypes.sizeof(ControlOutputs) == 224
 
 # Serialisation of rfv_config hashed by the firmware (FNV-1a 32, little-endian, field order).
 CONFIG_STRUCT = struct.Struct("<IHbbff9fIIHBBQfffHBBHHI")
@@ -150,6 +174,12 @@ def load_library(path: Path | None = None) -> ctypes.CDLL:
                                  ctypes.POINTER(EdgeCapture)]),
         "rfv_core_cpu_sample": (None, [P, ctypes.c_uint32, ctypes.c_uint32]),
         "rfv_core_get_state": (None, [P, ctypes.POINTER(State)]),
+        "rfv_core_get_control": (None, [P, ctypes.POINTER(ControlOutputs)]),
+        "rfv_core_set_control_mode": (None, [P, ctypes.c_uint8]),
+        "rfv_control_flat_inputs": (None, [ctypes.POINTER(ctypes.c_double), ctypes.c_double,
+                                           ctypes.POINTER(ctypes.c_double)]),
+        "rfv_control_allocate": (ctypes.c_uint8, [ctypes.POINTER(ctypes.c_double), ctypes.c_double,
+                                                  ctypes.POINTER(ctypes.c_double)]),
     }
     for name, (res, args) in sigs.items():
         fn = getattr(lib, name)
@@ -231,6 +261,9 @@ class FirmwareCore:
         io.radio_out = ctypes.addressof(self._buf)
         self._io_ptr = ctypes.pointer(io)
         self._edges_addr = ctypes.addressof(self._edges)
+        self._ctl = ControlOutputs()
+        self._ctl_ptr = ctypes.pointer(self._ctl)
+        self._get_control = lib.rfv_core_get_control
 
     def close(self) -> None:
         if getattr(self, "_h", None):
@@ -381,7 +414,36 @@ class FirmwareCore:
     def cpu_sample(self, busy_cycles: int, period_cycles: int) -> None:
         self._lib.rfv_core_cpu_sample(self._h, int(busy_cycles), int(period_cycles))
 
+    def control(self) -> ControlOutputs:
+        """The control loop after the last tick (ESC pulses, arming state, controller output)."""
+        out = self._ctl
+        self._get_control(self._h, self._ctl_ptr)
+        return out
+
+    def set_control_mode(self, mode: int) -> None:
+        """0 sliding mode (default), 1 PD baseline."""
+        self._lib.rfv_core_set_control_mode(self._h, int(mode))
+
     def state(self) -> dict:
         st = State()
         self._lib.rfv_core_get_state(self._h, ctypes.byref(st))
         return {name: getattr(st, name) for name, _ in State._fields_}
+
+
+def firmware_flat_inputs(sigma: float, sigma_d: float, sigma_dd: float, alpha: float, alpha_d: float,
+                         alpha_dd: float, yF_d: float, yF_dd: float, FzB: float = 0.0) -> tuple[float, float, float]:
+    """The firmware's Eq. 57 (rfv_control_flat_inputs): (MzF, MxF, FyF), as rfv.model.flatness.flat_inputs."""
+    lib = load_library()
+    a = (ctypes.c_double * 8)(sigma, sigma_d, sigma_dd, alpha, alpha_d, alpha_dd, yF_d, yF_dd)
+    out = (ctypes.c_double * 3)()
+    lib.rfv_control_flat_inputs(a, FzB, out)
+    return out[0], out[1], out[2]
+
+
+def firmware_allocate(wrench, thrust_cap: float) -> tuple[list[float], int]:
+    """The firmware's allocation (rfv_control_allocate): ([T1..T4] N, ControlSaturation bits)."""
+    lib = load_library()
+    w = (ctypes.c_double * 4)(*wrench)
+    out = (ctypes.c_double * 4)()
+    bits = lib.rfv_control_allocate(w, thrust_cap, out)
+    return list(out), int(bits)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "04b0cb4d3c43b8cb2d4b7989313206705496a481d3627445fba5a746817cfe42"
+DEFINITION_SHA256 = "e406f6e50f206d113ccc269c22501c1b8306fb628e94c2cb9029a6acc5a91289"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -71,6 +71,9 @@ class CommandCode(enum.IntEnum):
     STOP_STREAM = 2
     ZERO_ENCODERS = 3
     READ_CONFIG = 4
+    ARM = 5
+    DISARM = 6
+    KILL = 7
 
 
 class AckResult(enum.IntEnum):
@@ -89,15 +92,62 @@ class XbeeMode(enum.IntEnum):
     API = 1
 
 
+class ArmState(enum.IntEnum):
+    """Arming state of the rotor outputs."""
+
+    DISARMED = 0
+    ARMED = 1
+    RAMP_DOWN = 2
+
+
+class DisarmCause(enum.IntEnum):
+    """Why the outputs are (or are going) disarmed: the newest cause since boot."""
+
+    NONE = 0
+    BOOT = 1
+    HOST_DISARM = 2
+    KILL = 3
+    LINK_LOSS = 4
+    INS_FAULT = 5
+    CONTACT_LOST = 6
+
+
+class ArmRefusal(enum.IntEnum):
+    """Why the newest ARM command was refused (NONE: accepted or none received)."""
+
+    NONE = 0
+    BAD_TOKEN = 1
+    NO_CONTACT = 2
+    INS_NOT_FRESH = 3
+    THRUST_NOT_ZERO = 4
+    NOT_DISARMED = 5
+
+
 ENUMS = {
     "InsState": InsState,
     "CommandCode": CommandCode,
     "AckResult": AckResult,
     "XbeeMode": XbeeMode,
+    "ArmState": ArmState,
+    "DisarmCause": DisarmCause,
+    "ArmRefusal": ArmRefusal,
 }
 
 # bit tables: name -> bit number
 BITS = {
+    "ReferenceFlags": {
+        "sigma_absolute": 0,
+    },
+    "ControlSaturation": {
+        "rotor_low": 0,
+        "rotor_high": 1,
+        "pitch_scaled": 2,
+        "yaw_reduced": 3,
+        "thrust_limited": 4,
+        "force_unreachable": 5,
+        "rotor_rate_limited": 6,
+        "reference_clamped": 7,
+    },
     "TelemetryFlags": {
         "ins_fresh": 0,
         "wheel_contact": 1,
@@ -317,6 +367,131 @@ MESSAGES: dict[str, MessageSpec] = {
         frame_size=38,
         saturation_flag=None,
     ),
+    "ControlStatus": MessageSpec(
+        name="ControlStatus",
+        id=0x06,
+        direction="board_to_host",
+        doc='With every Status, on every arming-state change and after ARM, DISARM, KILL: arming state, failsafe cause, controller output and saturation.',
+        fields=(
+            FieldSpec(
+                name="arm_state", type="u8", offset=0, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum='ArmState', bits=None,
+                doc='arming state',
+            ),
+            FieldSpec(
+                name="disarm_cause", type="u8", offset=1, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum='DisarmCause', bits=None,
+                doc='newest reason for being disarmed',
+            ),
+            FieldSpec(
+                name="arm_refusal", type="u8", offset=2, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum='ArmRefusal', bits=None,
+                doc='why the newest ARM was refused',
+            ),
+            FieldSpec(
+                name="arm_token", type="u8", offset=3, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='the arg the next ARM must carry (changes after every ARM command and every disarm)',
+            ),
+            FieldSpec(
+                name="saturation", type="u8", offset=4, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits='ControlSaturation',
+                doc='limits that acted since the previous ControlStatus',
+            ),
+            FieldSpec(
+                name="ref_age", type="u16", offset=5, size=2, struct_char="H",
+                scale=0.001, unit='s', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='time since the newest valid Reference (saturates at 65.535 s)',
+            ),
+            FieldSpec(
+                name="references", type="u16", offset=7, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='Reference frames accepted since boot (wraps)',
+            ),
+            FieldSpec(
+                name="saturated_ticks", type="u16", offset=9, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='armed ticks with any saturation bit since boot (saturating)',
+            ),
+            FieldSpec(
+                name="yF_dot_ref", type="i16", offset=11, size=2, struct_char="h",
+                scale=0.00025, unit='m/s', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='forward speed reference at the last tick',
+            ),
+            FieldSpec(
+                name="sigma_ref", type="i16", offset=13, size=2, struct_char="h",
+                scale=9.587379924285257e-05, unit='rad', wrap=True, unwrap='nearest',
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='yaw reference, modulo 2 pi',
+            ),
+            FieldSpec(
+                name="alpha_ref", type="i16", offset=15, size=2, struct_char="h",
+                scale=9.587379924285257e-05, unit='rad', wrap=True, unwrap='nearest',
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='pitch reference, modulo 2 pi',
+            ),
+            FieldSpec(
+                name="FzB", type="i16", offset=17, size=2, struct_char="h",
+                scale=0.001, unit='N', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='thrust along z_B after allocation',
+            ),
+            FieldSpec(
+                name="FyF", type="i16", offset=19, size=2, struct_char="h",
+                scale=0.001, unit='N', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='forward force -FzB sin(alpha) achieved',
+            ),
+            FieldSpec(
+                name="MxF", type="i16", offset=21, size=2, struct_char="h",
+                scale=0.0001, unit='N m', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='pitch moment after allocation',
+            ),
+            FieldSpec(
+                name="MzF", type="i16", offset=23, size=2, struct_char="h",
+                scale=0.0001, unit='N m', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='yaw moment (resolved in F) after allocation',
+            ),
+            FieldSpec(
+                name="pwm1", type="u16", offset=25, size=2, struct_char="H",
+                scale=1e-06, unit='s', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='ESC 1 pulse width (1000-2000 us)',
+            ),
+            FieldSpec(
+                name="pwm2", type="u16", offset=27, size=2, struct_char="H",
+                scale=1e-06, unit='s', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='ESC 2 pulse width',
+            ),
+            FieldSpec(
+                name="pwm3", type="u16", offset=29, size=2, struct_char="H",
+                scale=1e-06, unit='s', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='ESC 3 pulse width',
+            ),
+            FieldSpec(
+                name="pwm4", type="u16", offset=31, size=2, struct_char="H",
+                scale=1e-06, unit='s', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='ESC 4 pulse width',
+            ),
+        ),
+        payload_size=33,
+        frame_size=39,
+        saturation_flag=None,
+    ),
     "Command": MessageSpec(
         name="Command",
         id=0x10,
@@ -506,14 +681,87 @@ MESSAGES: dict[str, MessageSpec] = {
         frame_size=75,
         saturation_flag=None,
     ),
+    "Reference": MessageSpec(
+        name="Reference",
+        id=0x13,
+        direction="host_to_board",
+        doc='Reference of the flat outputs (paper Sec. 3) and their derivatives at the time the board receives it; the board extrapolates them (constant second derivative) until the next one. Not acknowledged.',
+        fields=(
+            FieldSpec(
+                name="flags", type="u8", offset=0, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits='ReferenceFlags',
+                doc='flag bits',
+            ),
+            FieldSpec(
+                name="thrust_limit", type="u8", offset=1, size=1, struct_char="B",
+                scale=0.1, unit='N', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='largest thrust FzB the controller may command (0: no thrust; ARM requires 0)',
+            ),
+            FieldSpec(
+                name="yF_dot", type="i16", offset=2, size=2, struct_char="h",
+                scale=0.00025, unit='m/s', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='forward speed',
+            ),
+            FieldSpec(
+                name="yF_ddot", type="i16", offset=4, size=2, struct_char="h",
+                scale=0.001, unit='m/s^2', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='forward acceleration',
+            ),
+            FieldSpec(
+                name="sigma", type="i16", offset=6, size=2, struct_char="h",
+                scale=9.587379924285257e-05, unit='rad', wrap=True, unwrap='nearest',
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='yaw, modulo 2 pi (used if flags.sigma_absolute)',
+            ),
+            FieldSpec(
+                name="sigma_dot", type="i16", offset=8, size=2, struct_char="h",
+                scale=0.001, unit='rad/s', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='yaw rate',
+            ),
+            FieldSpec(
+                name="sigma_ddot", type="i16", offset=10, size=2, struct_char="h",
+                scale=0.001, unit='rad/s^2', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='yaw acceleration',
+            ),
+            FieldSpec(
+                name="alpha", type="i16", offset=12, size=2, struct_char="h",
+                scale=9.587379924285257e-05, unit='rad', wrap=True, unwrap='nearest',
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='pitch',
+            ),
+            FieldSpec(
+                name="alpha_dot", type="i16", offset=14, size=2, struct_char="h",
+                scale=0.001, unit='rad/s', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='pitch rate',
+            ),
+            FieldSpec(
+                name="alpha_ddot", type="i16", offset=16, size=2, struct_char="h",
+                scale=0.001, unit='rad/s^2', wrap=False, unwrap=None,
+                raw_min=-32768, raw_max=32767, span=65536, enum=None, bits=None,
+                doc='pitch acceleration',
+            ),
+        ),
+        payload_size=18,
+        frame_size=24,
+        saturation_flag=None,
+    ),
 }
 MESSAGES_BY_ID: dict[int, MessageSpec] = {m.id: m for m in MESSAGES.values()}
 
 TELEMETRY_ID = 0x01
 STATUS_ID = 0x02
+CONTROLSTATUS_ID = 0x06
 COMMAND_ID = 0x10
 ACK_ID = 0x11
 CONFIG_ID = 0x12
+REFERENCE_ID = 0x13
 
 # construct Structs of the payloads, one per message
 STRUCTS: dict[str, cs.Struct] = {
@@ -552,6 +800,27 @@ STRUCTS: dict[str, cs.Struct] = {
         "saturations" / cs.Int16ul,
         "ins_config_retries" / cs.Int16ul,
     ),
+    "ControlStatus": cs.Struct(
+        "arm_state" / cs.Int8ul,
+        "disarm_cause" / cs.Int8ul,
+        "arm_refusal" / cs.Int8ul,
+        "arm_token" / cs.Int8ul,
+        "saturation" / cs.Int8ul,
+        "ref_age" / cs.Int16ul,
+        "references" / cs.Int16ul,
+        "saturated_ticks" / cs.Int16ul,
+        "yF_dot_ref" / cs.Int16sl,
+        "sigma_ref" / cs.Int16sl,
+        "alpha_ref" / cs.Int16sl,
+        "FzB" / cs.Int16sl,
+        "FyF" / cs.Int16sl,
+        "MxF" / cs.Int16sl,
+        "MzF" / cs.Int16sl,
+        "pwm1" / cs.Int16ul,
+        "pwm2" / cs.Int16ul,
+        "pwm3" / cs.Int16ul,
+        "pwm4" / cs.Int16ul,
+    ),
     "Command": cs.Struct(
         "code" / cs.Int8ul,
         "arg" / cs.Int8ul,
@@ -583,5 +852,17 @@ STRUCTS: dict[str, cs.Struct] = {
         "ins_rate_div" / cs.Int16ul,
         "period" / cs.Int16ul,
         "contact_threshold" / cs.Float32l,
+    ),
+    "Reference": cs.Struct(
+        "flags" / cs.Int8ul,
+        "thrust_limit" / cs.Int8ul,
+        "yF_dot" / cs.Int16sl,
+        "yF_ddot" / cs.Int16sl,
+        "sigma" / cs.Int16sl,
+        "sigma_dot" / cs.Int16sl,
+        "sigma_ddot" / cs.Int16sl,
+        "alpha" / cs.Int16sl,
+        "alpha_dot" / cs.Int16sl,
+        "alpha_ddot" / cs.Int16sl,
     ),
 }

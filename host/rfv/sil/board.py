@@ -61,6 +61,8 @@ class BoardConfig:
     parallel_physics: bool = False  # integrate the plant in a child process (rfv.sil.physics_worker)
     scenario: str | None = None  # scenario whose inputs the child process rebuilds (body_inputs is not picklable)
     tickfile: object = None  # path: record every core call (rfv.firmware.tickfile)
+    rotors: object = None  # rfv.sil.esc.Rotors: closed loop, the firmware's ESC pulses drive the plant
+    control_mode: int = 0  # firmware feedback law: 0 sliding mode, 1 PD baseline (rfv_core_set_control_mode)
     meta: dict = field(default_factory=dict)
 
 
@@ -93,7 +95,19 @@ class SimBoard:
         else:
             from rfv.firmware.tickfile import RecordingCore
             self.core = RecordingCore(self.core_obj, writer)
-        self.plant = plant_mod.Plant(p, cfg.s0, cfg.body_inputs, period_s=self.period, substeps=cfg.substeps)
+        body_inputs = cfg.body_inputs
+        self.rotors = cfg.rotors
+        if cfg.rotors is not None:
+            # Closed loop: what the plant does in a period depends on the pulses of the tick
+            # before, so the physics is integrated one period at a time (no integration ahead).
+            if cfg.body_inputs is not None or cfg.parallel_physics:
+                raise ValueError("rotors (closed loop) excludes body_inputs and parallel_physics")
+            body_inputs = cfg.rotors.body_inputs
+            self.AHEAD = 1
+            if cfg.control_mode:
+                self.core_obj.set_control_mode(cfg.control_mode)
+        self.control_log: list = []  # closed loop: rfv_control_outputs of every tick (ControlOutputs.to_dict)
+        self.plant = plant_mod.Plant(p, cfg.s0, body_inputs, period_s=self.period, substeps=cfg.substeps)
         self.vn = Vn100Sim(noise=cfg.vn_noise, mounting=mount, seed=cfg.seed, faults=cfg.vn_faults,
                            baud=self.fw_config.ins_baud)
         cpr = self.fw_config.enc_cpr
@@ -110,7 +124,7 @@ class SimBoard:
         self._boot_t = 0.0  # board time [s] of the MCU's boot (the core's clock starts there)
         self._host_in = bytearray()
         self.resets = sorted(cfg.resets)
-        self.block = max(1, int(cfg.block))
+        self.block = 1 if cfg.rotors is not None else max(1, int(cfg.block))
         self._rows: list = []
         self._ahead: list = []  # (t0, t1, blocks, nodes) integrated, not yet given to the VN-100
         self._enc_plans = None
@@ -188,7 +202,8 @@ class SimBoard:
         nodes = np.array([groups[0][2][0][0]] + [r for g in groups for b in g[2] for r in b[1:]])
         per_tick = len(groups[0][2][0]) - 1
         self._enc_plans = None  # EncoderPlan does the default capture (every count change) only
-        if all(getattr(e, "capture", "all") == "all" for e in self.enc):
+        # (closed loop: one period at a time, where sampling the encoders directly is cheaper)
+        if self.rotors is None and all(getattr(e, "capture", "all") == "all" for e in self.enc):
             self._enc_plans = [EncoderPlan(self.enc[k], nodes[:, 0], nodes[:, 5 + k], nodes[:, 13 + k], per_tick)
                                for k in range(2)]
         start = 0
@@ -244,6 +259,11 @@ class SimBoard:
             out = core.take_radio_tx(n_take) if n_take else b""
         if tx:
             vn.receive(tx, t1)
+        if self.rotors is not None:
+            ctl = self.core_obj.control()
+            self.rotors.command(ctl.pwm_us, t1)
+            if self.keep_truth:
+                self.control_log.append(ctl.to_dict())
         self._radio_credit -= len(out)
         if len(out) < n_take:
             # The queue ran dry: the UART idled for the rest of the period and its unused

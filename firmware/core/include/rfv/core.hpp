@@ -23,6 +23,7 @@
 #include "rfv/byte_queue.hpp"
 #include "rfv/config.hpp"
 #include "rfv/contact.hpp"
+#include "rfv/control_loop.hpp"
 #include "rfv/core_c_api.h"
 #include "rfv/encoder.hpp"
 #include "rfv/estimator.hpp"
@@ -56,6 +57,8 @@ public:
 
     void get_state(rfv_state* out) const;
     const Config& config() const { return cfg_; }
+    const ControlLoop& control() const { return control_; }
+    void set_control_mode(uint8_t mode) { control_.set_mode(mode); }
 
 private:
     void on_host_byte(uint8_t b);
@@ -66,6 +69,7 @@ private:
     void send_telemetry(uint64_t now_us);
     void send_status(uint64_t now_us);
     void send_config();
+    void send_control_status(uint64_t now_us);
 
     Config cfg_;
     Mat3 mount_{};
@@ -85,6 +89,8 @@ private:
     EncoderChannel enc_[2];
     WheelRateEstimator rate_[2];
     ContactDetector contact_;
+    ControlLoop control_;
+    uint64_t poll_us_ = 0;  // now_us of the poll in progress (host frames are handled at it)
 
     // newest INS sample
     bool have_ins_ = false;

@@ -200,6 +200,44 @@ RFV_API void rfv_core_cpu_sample(rfv_core* core, uint32_t busy_cycles, uint32_t 
 /* Snapshot of the state (see rfv_state). */
 RFV_API void rfv_core_get_state(const rfv_core* core, rfv_state* out);
 
+/*
+ * Closed-loop control (firmware/core/include/rfv/control_loop.hpp, docs/control.md).
+ * The board reads the four ESC pulse widths after every tick (rfv_core_get_control) and
+ * drives TIM1 CH1-CH4 with them; they are 1000 us while disarmed.
+ */
+typedef struct rfv_control_outputs {
+    double ref[8];       /* reference in effect at the last tick: yF_dot [m/s], yF_ddot [m/s^2],
+                            sigma [rad], sigma_dot [rad/s], sigma_ddot [rad/s^2], alpha, alpha_dot,
+                            alpha_ddot */
+    double demand[4];    /* FyF [N], MxF [N m], MzF [N m], FzB [N] the feedback law asked for */
+    double achieved[4];  /* the same after limits, allocation, slew limit and ramp */
+    double thrust[4];    /* rotor thrusts [N] */
+    double s[3];         /* sliding variables (yF_dot, sigma, alpha) */
+    double gain[3];      /* switching gains of the last tick */
+    uint16_t pwm_us[4];  /* ESC pulse widths [us], channel k = rotor k */
+    uint8_t arm_state;   /* ArmState: 0 DISARMED, 1 ARMED, 2 RAMP_DOWN */
+    uint8_t disarm_cause;/* DisarmCause */
+    uint8_t arm_refusal; /* ArmRefusal of the newest ARM */
+    uint8_t arm_token;   /* the arg the next ARM must carry */
+    uint8_t saturation;  /* ControlSaturation bits of the last tick */
+    uint8_t mode;        /* 0 sliding mode, 1 PD baseline */
+} rfv_control_outputs;
+
+/* Snapshot of the control loop after the last tick. */
+RFV_API void rfv_core_get_control(const rfv_core* core, rfv_control_outputs* out);
+
+/* Feedback law: 0 sliding mode (default, after every reset too), 1 the PD baseline (the same law
+ * with the coefficient bounds ignored; for comparisons on the simulated board). */
+RFV_API void rfv_core_set_control_mode(rfv_core* core, uint8_t mode);
+
+/* The firmware's Eq. 57: in = [sigma, sigma_dot, sigma_ddot, alpha, alpha_dot, alpha_ddot,
+ * yF_dot, yF_ddot] (SI), thrust FzB [N]; out = [MzF, MxF, FyF]. (Model: control_constants.hpp.) */
+RFV_API void rfv_control_flat_inputs(const double in[8], double FzB, double out[3]);
+
+/* The firmware's allocation: wrench = [FzB, MxB, MyB, MzB], collective cap [N] -> out = four rotor
+ * thrusts [N]; returns the ControlSaturation bits. */
+RFV_API uint8_t rfv_control_allocate(const double wrench[4], double thrust_cap, double out[4]);
+
 #ifdef __cplusplus
 }
 #endif
