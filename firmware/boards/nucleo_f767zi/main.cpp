@@ -6,6 +6,7 @@
 #include <initializer_list>
 
 #include "clock.hpp"
+#include "esc_pwm.hpp"
 #include "pins.hpp"
 #include "regs.hpp"
 #include "rfv/config.hpp"
@@ -233,6 +234,7 @@ int main() {
     nvic_enable(board::kIrqUsart2);
     nvic_enable(board::kIrqDma1Stream6);
     nvic_enable(board::kIrqTim6Dac);
+    board::esc_init();
     iwdg_init();
 
     rfv_edge_capture edges[2] = {{0, 0}, {0, 0}};
@@ -251,6 +253,7 @@ int main() {
             read_edge(TIM2, TIM3, edges[0], now_ns);
             read_edge(TIM5, TIM4, edges[1], now_ns);
             g_core.tick(cyc_to_us(now_cyc), c1, c2, edges);
+            board::esc_write(g_core.control().pwm_us());  // 1000 us unless armed
             const uint32_t busy = uint32_t(cycles64() - now_cyc);
             g_core.cpu_sample(busy, period_cycles);
             IWDG->KR = 0xAAAAu;              // refresh only while ticks run

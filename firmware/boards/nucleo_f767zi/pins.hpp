@@ -14,6 +14,9 @@
 // | VN-100 UART         | USART6                | PC6 TX / PC7 RX (AF8)     | 921600 8N1, RX interrupt -> ring buffer |
 // | XBee UART           | USART2                | PD5 TX / PD6 RX (AF7)     | 230400 8N1, TX by DMA1 Stream6 Ch4,     |
 // |                     |                       |                           | RX interrupt                            |
+// | ESC 1..4 PWM        | TIM1 CH1..CH4, PWM 1  | PE9 / PE11 / PE13 / PE14  | 400 Hz, 1000-2000 us (1 us steps); CN10 |
+// |                     |                       | (AF1)                     | pins 4, 6, 10, 28 (UM1974 Zio); rotor k |
+// |                     |                       |                           | = ESC k = CH k; 1000 us while disarmed  |
 // | 2 ms timebase       | TIM6 update interrupt | -                         | 1 MHz count, ARR 1999                   |
 // | status LED          | GPIO                  | PB7 (LD2, blue)           | 1 Hz blink; fast blink: INS fault       |
 // | fault LED           | GPIO                  | PB14 (LD3, red)           | on while ins_fault                      |
@@ -45,6 +48,10 @@ constexpr uint32_t kApb2Hz = 108000000;
 constexpr uint32_t kApb1TimerHz = 108000000;
 constexpr uint32_t kCapturePrescaler = 8;
 constexpr uint32_t kCaptureHz = kApb1TimerHz / kCapturePrescaler;  // 13.5 MHz
+// TIM1 is on APB2 (108 MHz, prescaler /2, so its timer clock is 2 x 108 = 216 MHz: RM0410 Sec. 5.2,
+// "timer clocks"): PSC 215 gives 1 MHz (1 us per count), ARR 2499 a 2.5 ms (400 Hz) ESC frame.
+constexpr uint32_t kApb2TimerHz = 216000000;
+constexpr uint32_t kEscFrameUs = 2500;
 
 struct Pin {
     char port;     // 'A'..'H'
@@ -58,6 +65,7 @@ constexpr Pin kCap1A{'B', 4, 2}, kCap1B{'B', 5, 2};   // TIM3 CH1/CH2 (wired to 
 constexpr Pin kCap2A{'D', 12, 2}, kCap2B{'D', 13, 2}; // TIM4 CH1/CH2 (wired to wheel 2 A/B)
 constexpr Pin kInsTx{'C', 6, 8}, kInsRx{'C', 7, 8};   // USART6
 constexpr Pin kRadioTx{'D', 5, 7}, kRadioRx{'D', 6, 7};  // USART2
+constexpr Pin kEsc[4] = {{'E', 9, 1}, {'E', 11, 1}, {'E', 13, 1}, {'E', 14, 1}};  // TIM1 CH1..CH4
 constexpr Pin kLedStatus{'B', 7, 0};                  // LD2 (PB0/LD1 is TIM3_CH3: kept off AF2)
 constexpr Pin kLedFault{'B', 14, 0};                  // LD3
 

@@ -66,6 +66,30 @@ struct Tim {            // TIM2 0x40000000, TIM3 0x40000400, TIM4 0x40000800, TI
 };
 static_assert(sizeof(Tim) == 0x3C, "TIM layout");
 
+// Advanced-control timer TIM1 (RM0410 Sec. 23.4, register map 23.4.23): the general timer layout
+// plus CCR3, CCR4 and BDTR (MOE: main output enable, needed for any output of TIM1).
+struct AdvTim {         // TIM1 0x40010000
+    r32 CR1;            // 0x00: CEN 0, ARPE 7
+    r32 CR2;            // 0x04
+    r32 SMCR;           // 0x08
+    r32 DIER;           // 0x0C
+    r32 SR;             // 0x10
+    r32 EGR;            // 0x14: UG 0
+    r32 CCMR1;          // 0x18: OC1M[6:4], OC1PE 3; OC2M[14:12], OC2PE 11
+    r32 CCMR2;          // 0x1C: the same for CH3, CH4
+    r32 CCER;           // 0x20: CC1E 0, CC2E 4, CC3E 8, CC4E 12
+    r32 CNT;            // 0x24
+    r32 PSC;            // 0x28
+    r32 ARR;            // 0x2C
+    r32 RCR;            // 0x30
+    r32 CCR1;           // 0x34
+    r32 CCR2;           // 0x38
+    r32 CCR3;           // 0x3C
+    r32 CCR4;           // 0x40
+    r32 BDTR;           // 0x44: MOE 15
+};
+static_assert(sizeof(AdvTim) == 0x48, "TIM1 layout");
+
 struct Usart {          // USART2 0x40004400, USART6 0x40011400
     r32 CR1;            // 0x00: UE 0, RE 2, TE 3, RXNEIE 5
     r32 CR2;            // 0x04
@@ -114,6 +138,7 @@ inline Tim* const TIM3 = reinterpret_cast<Tim*>(0x40000400u);
 inline Tim* const TIM5 = reinterpret_cast<Tim*>(0x40000C00u);
 inline Tim* const TIM6 = reinterpret_cast<Tim*>(0x40001000u);
 inline Tim* const TIM4 = reinterpret_cast<Tim*>(0x40000800u);
+inline AdvTim* const TIM1 = reinterpret_cast<AdvTim*>(0x40010000u);
 inline Usart* const USART2 = reinterpret_cast<Usart*>(0x40004400u);
 inline Usart* const USART6 = reinterpret_cast<Usart*>(0x40011400u);
 inline Dma* const DMA1 = reinterpret_cast<Dma*>(0x40026000u);
@@ -126,11 +151,11 @@ inline r32* const NVIC_ISER = reinterpret_cast<r32*>(0xE000E100u);
 
 // RCC enable bits used
 constexpr uint32_t AHB1_GPIOA = 1u << 0, AHB1_GPIOB = 1u << 1, AHB1_GPIOC = 1u << 2,
-                   AHB1_GPIOD = 1u << 3, AHB1_GPIOH = 1u << 7, AHB1_DMA1 = 1u << 21;
+                   AHB1_GPIOD = 1u << 3, AHB1_GPIOE = 1u << 4, AHB1_GPIOH = 1u << 7, AHB1_DMA1 = 1u << 21;
 constexpr uint32_t APB1_TIM2 = 1u << 0, APB1_TIM3 = 1u << 1, APB1_TIM5 = 1u << 3,
                    APB1_TIM4 = 1u << 2, APB1_TIM6 = 1u << 4, APB1_USART2 = 1u << 17,
                    APB1_PWR = 1u << 28;
-constexpr uint32_t APB2_USART6 = 1u << 5;
+constexpr uint32_t APB2_TIM1 = 1u << 0, APB2_USART6 = 1u << 5;
 
 inline void nvic_enable(int irq) { NVIC_ISER[irq >> 5] = 1u << (irq & 31); }
 
