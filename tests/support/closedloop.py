@@ -156,3 +156,23 @@ def armed_and_rolling(p: Params, seconds: float = 1.0, speed: float = 0.4, **kw)
     traj = constant_trajectory(p, speed, 0.0, 20.0)
     stream(host, traj, seconds, default_design().thrust_max)
     return host, traj
+
+
+def record_closed_loop(path, seconds: float = 2.0) -> tuple:
+    """A closed-loop run recorded to a tick file: boot, arm, 0.4 m/s with a 0.3 rad/s turn for
+    ``seconds``, DISARM and the ramp. Returns (path, tick index of arming, board ticks)."""
+    from rfv.control.reference import constant_trajectory
+    p = __import__("rfv.model.params", fromlist=["load_params"]).load_params("set1")
+    board = make_board(p, tickfile=path, meta={"case": "closed-loop"})
+    host = Host(board)
+    try:
+        host.step(300)
+        if not arm(host):
+            raise AssertionError("the board did not arm")
+        k_arm = next(i for i, c in enumerate(board.control_log) if c["arm_state"] == 1)
+        stream(host, constant_trajectory(p, 0.4, 0.3, 20.0), seconds, default_design().thrust_max)
+        host.command("DISARM")
+        host.step(300)
+        return path, k_arm, board.n
+    finally:
+        board.close()

@@ -103,7 +103,12 @@ void ControlLoop::tick(uint64_t now_us, double dt, const ControlMeas& m, bool co
     if (ramping && !was_ramping_) ramp_from_ = out_.achieved[3] < cap ? out_.achieved[3] : cap;
     was_ramping_ = ramping;
     if (ramping) cap = ramp * ramp_from_;
-    ctl_.step(r, m, cap, dt, armed, &out_);
+    if (armed) {
+        ctl_.step(r, m, cap, dt, true, &out_);
+    } else {  // the law is not evaluated while disarmed (CPU budget): zero outputs, fresh memory
+        ctl_.reset();
+        out_ = ControlOut{};
+    }
     if (armed) {
         out_.saturation |= ref_clamped_;
         if (out_.saturation) ++saturated_ticks_;

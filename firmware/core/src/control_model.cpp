@@ -30,7 +30,7 @@ RollingModel default_rolling_model() {
 
 namespace {
 struct Terms {
-    double ydd, sdd, add, J_s, k;
+    double ydd, sdd, add, J_s, k, sa, ca;
 };
 
 Terms terms(const RollingModel& c, double alpha, double v, double ds, double da, double FyF, double MxF,
@@ -56,7 +56,7 @@ Terms terms(const RollingModel& c, double alpha, double v, double ds, double da,
     const double f_s = MzF + c.dI * s2a * da * ds + mhs * ds * v + D_sigma;  // Eq. 55
     const double f_a = MxF + c.mBgh * sa - 0.5 * c.dI * s2a * ds * ds + D_alpha;  // Eq. 56
     const double det = c.m_y * c.Ix - k * k;
-    return Terms{(c.Ix * f_y + k * f_a) / det, f_s / J_s, (c.m_y * f_a + k * f_y) / det, J_s, k};
+    return Terms{(c.Ix * f_y + k * f_a) / det, f_s / J_s, (c.m_y * f_a + k * f_y) / det, J_s, k, sa, ca};
 }
 }  // namespace
 
@@ -75,15 +75,32 @@ void reduced_mass(const RollingModel& m, double alpha, double* m_y, double* J_s,
     *k = m.mBh * ca;
 }
 
+FreeMotion free_motion(const RollingModel& m, double alpha, double v, double ds, double da, double FzB) {
+    const Terms t = terms(m, alpha, v, ds, da, 0.0, 0.0, 0.0, FzB);
+    FreeMotion f;
+    f.a0[0] = t.ydd;
+    f.a0[1] = t.sdd;
+    f.a0[2] = t.add;
+    f.J_s = t.J_s;
+    f.k = t.k;
+    f.sa = t.sa;
+    f.ca = t.ca;
+    return f;
+}
+
+void inputs_for(const RollingModel& m, const FreeMotion& fm, double sigma_dd, double alpha_dd, double yF_dd,
+                double* MzF, double* MxF, double* FyF) {
+    // Eq. 57: Mred(alpha) (zdd - a0) = [FyF, MzF, MxF], a0 the accelerations with zero inputs
+    const double dy = yF_dd - fm.a0[0], ds = sigma_dd - fm.a0[1], da = alpha_dd - fm.a0[2];
+    *FyF = m.m_y * dy - fm.k * da;
+    *MzF = fm.J_s * ds;
+    *MxF = m.Ix * da - fm.k * dy;
+}
+
 void flat_inputs(const RollingModel& m, double /*sigma*/, double sigma_d, double sigma_dd, double alpha,
                  double alpha_d, double alpha_dd, double yF_d, double yF_dd, double FzB, double* MzF,
                  double* MxF, double* FyF) {
-    // Eq. 57: Mred(alpha) (zdd - a0) = [FyF, MzF, MxF], a0 the accelerations with zero inputs
-    const Terms a0 = terms(m, alpha, yF_d, sigma_d, alpha_d, 0.0, 0.0, 0.0, FzB);
-    const double dy = yF_dd - a0.ydd, ds = sigma_dd - a0.sdd, da = alpha_dd - a0.add;
-    *FyF = m.m_y * dy - a0.k * da;
-    *MzF = a0.J_s * ds;
-    *MxF = m.Ix * da - a0.k * dy;
+    inputs_for(m, free_motion(m, alpha, yF_d, sigma_d, alpha_d, FzB), sigma_dd, alpha_dd, yF_dd, MzF, MxF, FyF);
 }
 
 }  // namespace rfv

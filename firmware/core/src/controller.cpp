@@ -34,8 +34,8 @@ void Controller::step(const ControlRef& r, const ControlMeas& m, double cap, dou
     const double e_a = r.alpha - m.alpha, ed_a = r.alpha_d - m.alpha_d;
     const double s[3] = {e_v + kLambda[0] * z_, ed_s + kLambda[1] * e_s, ed_a + kLambda[2] * e_a};
     double a[3] = {r.yF_dd + kLambda[0] * e_v, r.sigma_dd + kLambda[1] * ed_s, r.alpha_dd + kLambda[2] * ed_a};
-    double a0[3];
-    rolling_accelerations(model_, m.alpha, m.yF_d, m.sigma_d, m.alpha_d, 0.0, 0.0, 0.0, FzB_prev_, a0);
+    const FreeMotion fm = free_motion(model_, m.alpha, m.yF_d, m.sigma_d, m.alpha_d, FzB_prev_);
+    const double* a0 = fm.a0;
     for (int i = 0; i < 3; ++i) {
         double K;
         double fb;
@@ -54,10 +54,10 @@ void Controller::step(const ControlRef& r, const ControlMeas& m, double cap, dou
     }
     // Eq. 57 at the measured state
     double MzF, MxF, FyF;
-    flat_inputs(model_, m.sigma, m.sigma_d, a[1], m.alpha, m.alpha_d, a[2], m.yF_d, a[0], FzB_prev_, &MzF, &MxF, &FyF);
+    inputs_for(model_, fm, a[1], a[2], a[0], &MzF, &MxF, &FyF);
     uint8_t satbits = 0;
     // thrust for FyF at this pitch
-    const double sa = std::sin(m.alpha), ca = std::cos(m.alpha);
+    const double sa = fm.sa, ca = fm.ca;
     double FzB = -FyF * sa / (sa * sa + kPitchEps * kPitchEps);
     if (FzB < 0.0) {
         FzB = 0.0;

@@ -35,6 +35,20 @@ void rolling_accelerations(const RollingModel& m, double alpha, double v, double
 // Eq. 53: m_y [kg], J_sigma(alpha) [kg m^2], k = mB h cos(alpha) [kg m].
 void reduced_mass(const RollingModel& m, double alpha, double* m_y, double* J_s, double* k);
 
+// The state-dependent part of Eqs. 53-57, evaluated once per tick: the accelerations with zero
+// F-frame inputs a0 = [yF_ddot, sigma_ddot, alpha_ddot], J_sigma(alpha), k = mB h cos(alpha),
+// and sin/cos of alpha.
+struct FreeMotion {
+    double a0[3];
+    double J_s, k;
+    double sa, ca;
+};
+FreeMotion free_motion(const RollingModel& m, double alpha, double v, double ds, double da, double FzB);
+
+// Eq. 57 from a FreeMotion: Mred(alpha) (zdd - a0) = [FyF, MzF, MxF].
+void inputs_for(const RollingModel& m, const FreeMotion& fm, double sigma_dd, double alpha_dd, double yF_dd,
+                double* MzF, double* MxF, double* FyF);
+
 // Eq. 57 (rfv.model.flatness.flat_inputs): the inputs MzF, MxF [N m], FyF [N] that give the
 // flat outputs sigma, alpha [rad], yF_dot [m/s] the second derivatives sigma_dd, alpha_dd
 // [rad/s^2] and yF_dd [m/s^2] at the state (sigma_d, alpha_d [rad/s], yF_d) with thrust FzB.

@@ -58,7 +58,8 @@ public:
 
     // One tick of dt [s]. thrust_cap [N]: largest FzB (0: no thrust). active: the outputs drive
     // the ESCs (armed); when not, the integrator and the slew-limit memory are cleared and the
-    // thrusts are zero, but the law is still evaluated (for the status).
+    // thrusts are zero (the law is still evaluated; the control loop does not call step at all
+    // while disarmed).
     void step(const ControlRef& r, const ControlMeas& m, double thrust_cap, double dt, bool active, ControlOut* out);
 
 private:
