@@ -289,7 +289,7 @@ void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_ca
     if (++ticks_since_status_ >= ticks_per_status_) {
         ticks_since_status_ = 0;
         send_status(now_us);
-    } else if (control_changed || ticks_since_status_ == 1) {
+    } else if (control_changed || (ticks_since_status_ == 1 && status_sent_ > 0)) {
         // ControlStatus: on every arming change, and in the tick after each Status (not in the
         // same tick, which already carries the Status frame's cost)
         send_control_status(now_us);
