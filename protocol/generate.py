@@ -48,7 +48,12 @@ TYPES = {
     "f32": (4, True, "float", "Float32l", "f"),
 }
 FIELD_KEYS = {"name", "type", "scale", "unit", "wrap", "unwrap", "enum", "bits", "doc"}
-MESSAGE_KEYS = {"name", "id", "direction", "doc", "fields", "saturation_flag"}
+MESSAGE_KEYS = {"name", "id", "direction", "doc", "fields", "saturation_flag", "batch"}
+BATCH_KEYS = {"sample", "time", "max_samples"}
+# header fields every batch message declares (name -> type), in this order
+BATCH_HEADER = {"first_index": "u32", "t_first": "u32", "count": "u8", "decimation": "u8"}
+WIDTH_CODE_BITS = 4  # per-field residual width code: 0..14 bits, 15 means 16 bits
+PREDICTOR_BITS = 1  # per non-time field: 0 previous sample, 1 linear extrapolation
 
 
 class DefinitionError(Exception):
@@ -103,6 +108,37 @@ class Field:
 
 
 @dataclass
+class Batch:
+    """How a batch message carries consecutive samples of another message (docs/protocol.md)."""
+
+    sample: "Message"
+    time: Field  # the sample's board-time field (predicted one step per sample)
+    time_step: int  # raw units of the time field per sample period
+    max_samples: int
+
+    @property
+    def fields(self) -> list[Field]:
+        return self.sample.fields
+
+    @property
+    def time_index(self) -> int:
+        return self.sample.fields.index(self.time)
+
+    @property
+    def descriptor_bits(self) -> int:
+        return WIDTH_CODE_BITS + (WIDTH_CODE_BITS + PREDICTOR_BITS) * (len(self.fields) - 1)
+
+    @property
+    def descriptor_size(self) -> int:
+        return (self.descriptor_bits + 7) // 8
+
+    @property
+    def first_size(self) -> int:
+        """Bytes of the first sample, written whole except its time field (in the header)."""
+        return self.sample.payload_size - self.time.size
+
+
+@dataclass
 class Message:
     name: str
     id: int
@@ -110,14 +146,28 @@ class Message:
     doc: str
     fields: list[Field]
     saturation_flag: tuple[str, str] | None
+    batch: Batch | None = None
+    max_payload_limit: int = 255
 
     @property
     def payload_size(self) -> int:
+        """Fixed payload size; for a batch message, the size of its header fields."""
         return sum(f.size for f in self.fields)
 
     @property
+    def min_payload(self) -> int:
+        if self.batch is None:
+            return self.payload_size
+        return self.payload_size + self.batch.descriptor_size + self.batch.first_size
+
+    @property
+    def max_payload(self) -> int:
+        return self.payload_size if self.batch is None else self.max_payload_limit
+
+    @property
     def frame_size(self) -> int:
-        return self.payload_size + OVERHEAD
+        """Frame bytes (for a batch message: of a one-sample batch)."""
+        return self.min_payload + OVERHEAD
 
 
 @dataclass
@@ -131,6 +181,7 @@ class Definition:
     bits: dict[str, dict] = field(default_factory=dict)
     messages: list[Message] = field(default_factory=list)
     sha256: str = ""
+    link: dict = field(default_factory=dict)
 
 
 def load(path: Path = DEFINITION) -> Definition:
@@ -145,6 +196,7 @@ def load(path: Path = DEFINITION) -> Definition:
         crc=proto["crc"],
         sha256=hashlib.sha256(raw_bytes).hexdigest(),
     )
+    d.link = dict(data.get("link", {}))
     if d.crc != "CRC-16/CCITT-FALSE":
         raise DefinitionError(f"only CRC-16/CCITT-FALSE is implemented, not {d.crc}")
     for ename, table in data.get("enum", {}).items():
@@ -208,11 +260,44 @@ def load(path: Path = DEFINITION) -> Definition:
             if target is None or target.bits is None or bit not in d.bits[target.bits]["values"]:
                 raise DefinitionError(f"{m['name']}: bad saturation_flag {m['saturation_flag']}")
             sat = (fname, bit)
-        msg = Message(m["name"], int(m["id"]), m["direction"], m.get("doc", ""), fields, sat)
-        if msg.payload_size > d.max_payload:
+        msg = Message(m["name"], int(m["id"]), m["direction"], m.get("doc", ""), fields, sat,
+                      max_payload_limit=d.max_payload)
+        if "batch" in m:
+            msg.batch = _batch(d, msg, m["batch"])
+        if msg.min_payload > d.max_payload:
             raise DefinitionError(f"{msg.name}: payload {msg.payload_size} > {d.max_payload}")
         d.messages.append(msg)
     return d
+
+
+def _batch(d: Definition, msg: Message, spec: dict) -> Batch:
+    """The batch layout of `msg` (spec: its `batch` table), checked against the definition."""
+    unknown = set(spec) - BATCH_KEYS
+    if unknown:
+        raise DefinitionError(f"{msg.name}.batch: unknown keys {sorted(unknown)}")
+    sample = next((x for x in d.messages if x.name == spec.get("sample")), None)
+    if sample is None or sample.batch is not None:
+        raise DefinitionError(f"{msg.name}.batch: sample must name an earlier fixed-size message")
+    if [(f.name, f.type) for f in msg.fields] != list(BATCH_HEADER.items()):
+        raise DefinitionError(f"{msg.name}: a batch message's fields are "
+                              + ", ".join(f"{k} {v}" for k, v in BATCH_HEADER.items()))
+    for f in sample.fields:
+        if f.is_float or f.size > 2:
+            raise DefinitionError(f"{msg.name}.batch: sample field {f.name} is not an 8- or 16-bit integer")
+    time = next((f for f in sample.fields if f.name == spec.get("time")), None)
+    t_first = msg.fields[1]
+    if time is None or time.unwrap != "forward" or time.scale != t_first.scale or not t_first.wrap:
+        raise DefinitionError(f"{msg.name}.batch: time must name a forward-unwrapped field of "
+                              f"{sample.name} with the scale of t_first")
+    period = float(d.link.get("sample_period", 0.0))
+    step = round(period / time.scale) if period > 0 else 0
+    if step < 1 or abs(step * time.scale - period) > 1e-12:
+        raise DefinitionError(f"{msg.name}.batch: link.sample_period {period} s is not a whole number "
+                              f"of {time.name} units")
+    n = int(spec.get("max_samples", 0))
+    if not 2 <= n <= 255:
+        raise DefinitionError(f"{msg.name}.batch: max_samples must be 2..255")
+    return Batch(sample, time, step, n)
 
 
 # ----------------------------------------------------------------------------------- helpers
@@ -272,6 +357,8 @@ def gen_cpp(d: Definition) -> str:
     w("#include <cstdint>")
     w("#include <cstring>")
     w("")
+    w('#include "rfv_runtime.hpp"')
+    w("")
     w("namespace rfv {")
     w("namespace proto {")
     w("")
@@ -281,7 +368,7 @@ def gen_cpp(d: Definition) -> str:
     w(f"constexpr std::size_t kCrcSize = {CRC_SIZE};     // CRC-16/CCITT-FALSE, little-endian")
     w(f"constexpr std::size_t kFrameOverhead = {OVERHEAD};")
     w(f"constexpr std::size_t kMaxPayload = {d.max_payload};")
-    maxp = max(m.payload_size for m in d.messages)
+    maxp = max(m.max_payload for m in d.messages)
     w(f"constexpr std::size_t kMaxKnownPayload = {maxp};  // the longest message defined")
     w(f"constexpr std::size_t kMaxFrameSize = {maxp + OVERHEAD};")
     w(f"constexpr uint16_t kCrcCheck = 0x{crc16_ccitt_false(b'123456789'):04X};  // CRC of \"123456789\"")
@@ -374,10 +461,19 @@ def gen_cpp(d: Definition) -> str:
     w("")
     for m in d.messages:
         w(f"// {m.doc}")
-        w(f"// id 0x{m.id:02X}, {m.direction}, payload {m.payload_size} bytes, frame {m.frame_size} bytes.")
+        if m.batch is None:
+            w(f"// id 0x{m.id:02X}, {m.direction}, payload {m.payload_size} bytes, frame {m.frame_size} bytes.")
+        else:
+            w(f"// id 0x{m.id:02X}, {m.direction}, payload {m.min_payload}..{m.max_payload} bytes: these header")
+            w(f"// fields, then {m.batch.sample.name} samples (rfv_batch.hpp codes them; layout {m.name}Layout).")
         w(f"struct {m.name} {{")
         w(f"  static constexpr uint8_t kId = 0x{m.id:02X};")
-        w(f"  static constexpr std::size_t kPayloadSize = {m.payload_size};")
+        if m.batch is None:
+            w(f"  static constexpr std::size_t kPayloadSize = {m.payload_size};")
+        else:
+            w(f"  static constexpr std::size_t kHeaderSize = {m.payload_size};")
+            w(f"  static constexpr std::size_t kMinPayloadSize = {m.min_payload};")
+            w(f"  static constexpr std::size_t kMaxPayloadSize = {m.max_payload};")
         w(f"  static constexpr const char* kName = \"{m.name}\";")
         w(f"  static constexpr Direction kDirection = Direction::{m.direction};")
         for f in m.fields:
@@ -395,8 +491,11 @@ def gen_cpp(d: Definition) -> str:
             w(f"  {ctype} {f.name} = {init};  // {f.doc}{unit}{extra}")
         w("};")
         w("")
+        if m.batch is not None:
+            gen_cpp_layout(w, m)
     for m in d.messages:
-        w(f"// Writes {m.name}::kPayloadSize bytes to payload; returns that size. *saturated (if given)")
+        size = f"{m.name}::kPayloadSize" if m.batch is None else f"{m.name}::kHeaderSize"
+        w(f"// Writes {size} bytes to payload; returns that size. *saturated (if given)")
         w("// is set to whether any field was out of range (or NaN) and clamped.")
         w(f"inline std::size_t encode(const {m.name}& msg, uint8_t* payload, bool* saturated = nullptr) {{")
         w("  bool sat = false;")
@@ -423,12 +522,18 @@ def gen_cpp(d: Definition) -> str:
             f = next(x for x in m.fields if x.name == fname)
             w(f"  if (sat) payload[{f.offset}] = static_cast<uint8_t>(payload[{f.offset}] | {f.bits}::{bit});")
         w("  if (saturated != nullptr) *saturated = sat;")
-        w(f"  return {m.name}::kPayloadSize;")
+        w(f"  return {size};")
         w("}")
         w("")
-        w(f"// Reads a {m.name} payload; false (and *msg untouched) unless len == {m.name}::kPayloadSize.")
-        w(f"inline bool decode(const uint8_t* payload, std::size_t len, {m.name}* msg) {{")
-        w(f"  if (len != {m.name}::kPayloadSize) return false;")
+        if m.batch is None:
+            w(f"// Reads a {m.name} payload; false (and *msg untouched) unless len == {m.name}::kPayloadSize.")
+            w(f"inline bool decode(const uint8_t* payload, std::size_t len, {m.name}* msg) {{")
+            w(f"  if (len != {m.name}::kPayloadSize) return false;")
+        else:
+            w(f"// Reads the header of a {m.name} payload; false (and *msg untouched) unless len is within")
+            w(f"// {m.name}::kMinPayloadSize..kMaxPayloadSize (rfv_batch.hpp decodes the samples).")
+            w(f"inline bool decode(const uint8_t* payload, std::size_t len, {m.name}* msg) {{")
+            w(f"  if (len < {m.name}::kMinPayloadSize || len > {m.name}::kMaxPayloadSize) return false;")
         for f in m.fields:
             p = f"payload + {f.offset}"
             bits = 8 * f.size
@@ -466,12 +571,36 @@ def gen_cpp(d: Definition) -> str:
             w(f'  f("{f.name}", msg.{f.name});')
         w("}")
         w("")
-    w("// Payload size of a known message id, or -1 for an unknown id.")
+    w("// Payload size of a fixed-size message id; -1 for an unknown id or a batch message.")
     w("inline int payload_size(uint8_t msg_id) {")
     w("  switch (msg_id) {")
     for m in d.messages:
-        w(f"    case {m.name}::kId: return static_cast<int>({m.name}::kPayloadSize);")
+        if m.batch is None:
+            w(f"    case {m.name}::kId: return static_cast<int>({m.name}::kPayloadSize);")
     w("    default: return -1;")
+    w("  }")
+    w("}")
+    w("")
+    w("// True if msg_id is known and len is a payload length it can have.")
+    w("inline bool payload_len_ok(uint8_t msg_id, std::size_t len) {")
+    w("  switch (msg_id) {")
+    for m in d.messages:
+        if m.batch is None:
+            w(f"    case {m.name}::kId: return len == {m.name}::kPayloadSize;")
+        else:
+            w(f"    case {m.name}::kId: return len >= {m.name}::kMinPayloadSize && len <= {m.name}::kMaxPayloadSize;")
+    w("    default: return false;")
+    w("  }")
+    w("}")
+    w("")
+    w("// True if a payload of a known message id is as long as its own content says (batch")
+    w("// messages: header and descriptor); fixed-size messages: payload_len_ok.")
+    w("inline bool payload_consistent(uint8_t msg_id, const uint8_t* payload, std::size_t len) {")
+    w("  switch (msg_id) {")
+    for m in d.messages:
+        if m.batch is not None:
+            w(f"    case {m.name}::kId: return batch::implied_payload_size<{m.name}Layout>(payload, len) == len;")
+    w("    default: return payload_len_ok(msg_id, len);")
     w("  }")
     w("}")
     w("")
@@ -496,6 +625,38 @@ def gen_cpp(d: Definition) -> str:
     w("}  // namespace proto")
     w("}  // namespace rfv")
     return "\n".join(out) + "\n"
+
+
+def gen_cpp_layout(w, m: Message) -> None:
+    """The constants rfv_batch.hpp codes a batch message with."""
+    b = m.batch
+    s = b.sample
+    off = {f.name: f.offset for f in m.fields}
+    w(f"// The sample layout of {m.name} (docs/protocol.md, TelemetryBatch coding).")
+    w(f"struct {m.name}Layout {{")
+    w(f"  using Header = {m.name};")
+    w(f"  using Sample = {s.name};")
+    w(f"  static constexpr std::size_t kFields = {len(s.fields)};")
+    w(f"  static constexpr std::size_t kTimeField = {b.time_index};  // {b.time.name}")
+    w(f"  static constexpr uint32_t kTimeStep = {b.time_step};  // {b.time.name} units per sample period")
+    w(f"  static constexpr std::size_t kMaxSamples = {b.max_samples};")
+    w(f"  static constexpr std::size_t kHeaderSize = {m.payload_size};")
+    w(f"  static constexpr std::size_t kDescriptorSize = {b.descriptor_size};")
+    w(f"  static constexpr std::size_t kFirstSize = {b.first_size};")
+    w(f"  static constexpr std::size_t kSamplePayloadSize = {s.payload_size};")
+    for name in BATCH_HEADER:
+        w(f"  static constexpr std::size_t k{camel(name)}Offset = {off[name]};")
+    if s.saturation_flag is not None:
+        ff = next(f for f in s.fields if f.name == s.saturation_flag[0])
+        at = m.payload_size + b.descriptor_size + ff.offset - (b.time.size if ff.offset > b.time.offset else 0)
+        w(f"  static constexpr std::size_t kFirstFlagsOffset = {at};  // payload offset of the first sample's {ff.name}")
+    w(f"  static constexpr double kTimeScale = {fmt_float(b.time.scale)};  // s per {b.time.name} unit")
+    w("  // offset in the sample payload and width (8 or 16 bits) of every sample field, in wire order")
+    w(f"  static constexpr uint8_t kOffset[kFields] = {{{', '.join(str(f.offset) for f in s.fields)}}};")
+    w(f"  static constexpr uint8_t kBits[kFields] = {{{', '.join(str(8 * f.size) for f in s.fields)}}};")
+    w(f"  static double time_of(const Sample& s) {{ return s.{b.time.name}; }}")
+    w("};")
+    w("")
 
 
 # ----------------------------------------------------------------------------------- Python
@@ -549,6 +710,18 @@ def gen_py(d: Definition) -> str:
     w("")
     w("")
     w("@dataclass(frozen=True)")
+    w("class BatchSpec:")
+    w('    """How a batch message carries samples of another message (rfv.protocol.batch)."""')
+    w("")
+    w("    sample: str  # the sample message")
+    w("    time_field: str  # its board-time field, predicted one step per sample")
+    w("    time_step: int  # raw units of the time field per sample period")
+    w("    max_samples: int")
+    w("    descriptor_size: int  # bytes of the per-field predictor and width codes")
+    w("    first_size: int  # bytes of the first sample (its payload without the time field)")
+    w("")
+    w("")
+    w("@dataclass(frozen=True)")
     w("class MessageSpec:")
     w("    name: str")
     w("    id: int")
@@ -558,6 +731,9 @@ def gen_py(d: Definition) -> str:
     w("    payload_size: int")
     w("    frame_size: int")
     w("    saturation_flag: tuple[str, str] | None  # (field, bit name)")
+    w("    min_payload: int  # payload bytes accepted: min_payload .. max_payload")
+    w("    max_payload: int")
+    w("    batch: BatchSpec | None = None  # batch messages: fields are the header")
     w("")
     w("")
     for ename, e in d.enums.items():
@@ -604,6 +780,13 @@ def gen_py(d: Definition) -> str:
         w(f"        payload_size={m.payload_size},")
         w(f"        frame_size={m.frame_size},")
         w(f"        saturation_flag={m.saturation_flag!r},")
+        w(f"        min_payload={m.min_payload},")
+        w(f"        max_payload={m.max_payload},")
+        if m.batch is not None:
+            b = m.batch
+            w(f'        batch=BatchSpec(sample="{b.sample.name}", time_field="{b.time.name}", '
+              f"time_step={b.time_step}, max_samples={b.max_samples},")
+            w(f"                        descriptor_size={b.descriptor_size}, first_size={b.first_size}),")
         w("    ),")
     w("}")
     w("MESSAGES_BY_ID: dict[int, MessageSpec] = {m.id: m for m in MESSAGES.values()}")
@@ -682,7 +865,11 @@ def gen_doc(d: Definition) -> str:
     w("| id | message | direction | payload bytes | frame bytes |")
     w("| --- | --- | --- | --- | --- |")
     for m in d.messages:
-        w(f"| `0x{m.id:02X}` | {m.name} | {m.direction} | {m.payload_size} | {m.frame_size} |")
+        if m.batch is None:
+            w(f"| `0x{m.id:02X}` | {m.name} | {m.direction} | {m.payload_size} | {m.frame_size} |")
+        else:
+            w(f"| `0x{m.id:02X}` | {m.name} | {m.direction} | {m.min_payload}..{m.max_payload} | "
+              f"{m.frame_size}..{m.max_payload + OVERHEAD} |")
     w("")
     w("Quantisation (encoder, identical in C++ and Python): `r = value / scale`; a `wrap` field is")
     w("reduced modulo its span (`fmod(r, 2^bits)`), rounded to the nearest integer (ties to even) and")
@@ -722,6 +909,9 @@ def gen_doc(d: Definition) -> str:
                 desc += f" (bits {f.bits})"
             w(f"| {f.offset} | `{f.name}` | {f.type} | {f.unit or '-'} | {scale} | {rng} | {res} | {oor} | {desc} |")
         w("")
+    for m in d.messages:
+        if m.batch is not None:
+            gen_doc_batch(w, d, m)
     w("## Enums and flag bits")
     w("")
     for ename, e in d.enums.items():
@@ -823,6 +1013,13 @@ def gen_doc(d: Definition) -> str:
     w("  takes commands only), `xbee_transmit_request` and")
     w("  `XbeePacker` (packs whole frames into one 0x10 request up to `max_rf_payload`, escaped or")
     w("  not).")
+    w("- `protocol/cpp/rfv_runtime.hpp`: the static runtime the generated header uses (bit packing,")
+    w("  width codes, the batch size rule).")
+    w("- `protocol/cpp/rfv_batch.hpp`: `TelemetryBatchEncoder` (`BatchEncoder<TelemetryBatchLayout>`):")
+    w("  `set_budget(frame_bytes)`, `add(sample, index, decimation, &saturated) -> bool` (false: full for")
+    w("  the budget, not the next index, another decimation: finish first, then add again),")
+    w("  `count()`, `frame_size()`, `finish(seq, out, cap) -> frame length`; `decode_batch<Layout>(payload,")
+    w("  len, f)` calls `f(index, wide_time, sample)` per sample.")
     w("")
     w("Python (`host/rfv/protocol/`): `generated.py` (generated), `crc.py`, `codec.py`")
     w("(`encode_frame(name, seq, **fields)`, `decode_payload(msg_id, payload)`), `xbee.py`,")
@@ -859,6 +1056,64 @@ def gen_doc(d: Definition) -> str:
     w("noise and two lost radio packets). `tests/protocol/test_vectors.py` regenerates them byte for")
     w("byte and decodes every one exactly, with both Python decoders.")
     return "\n".join(out) + "\n"
+
+
+def gen_doc_batch(w, d: Definition, m: Message) -> None:
+    """The coding of a batch message and its link arithmetic."""
+    b = m.batch
+    s = b.sample
+    nf = len(s.fields)
+    fixed = m.min_payload
+    w(f"### {m.name} coding")
+    w("")
+    w(f"A {m.name} frame carries up to {b.max_samples} {s.name} samples, taken every `decimation`-th")
+    w(f"telemetry period, under one frame header and one CRC. The payload ({m.min_payload}..{m.max_payload} bytes):")
+    w("")
+    w("| part | bytes | content |")
+    w("| --- | --- | --- |")
+    w(f"| header | {m.payload_size} | the fields above: `first_index` (wide sample index), `t_first` (wide board time), `count`, `decimation` |")
+    w(f"| descriptor | {b.descriptor_size} | per {s.name} field in wire order, LSB first: for `{b.time.name}` a 4-bit width code, "
+      f"for each other field a predictor bit (0: previous sample, 1: linear extrapolation `2 x[i-1] - x[i-2]`) then a "
+      f"4-bit width code; code 0..14 is that many bits, 15 is 16 bits ({b.descriptor_bits} bits, zero-padded) |")
+    w(f"| first sample | {b.first_size} | the {s.name} payload of sample 0 without `{b.time.name}` (that is the low "
+      f"{8 * b.time.size} bits of `t_first`) |")
+    w("| residuals | ceil((count - 1) x W / 8) | samples 1 .. count-1, sample after sample, field after field in wire "
+      "order: the zigzag-coded residual (0, -1, 1, -2 ... as 0, 1, 2, 3 ...) in its field's width, LSB first; "
+      "W is the sum of the widths |")
+    w("")
+    w(f"Residuals are exact integers of the wire values: `{b.time.name}` is predicted `decimation x {b.time_step}` "
+      f"units (one period of {d.link['sample_period']} s at {b.time.scale:g} s per unit) after the previous sample's "
+      "wide board time, its residual within [-32768, 32767] (an encoder starts a new batch otherwise); every other "
+      "field is predicted in its wire type's modular arithmetic (8 or 16 bits), so any sequence of values, "
+      "wrapping angles and saturated values included, is carried exactly. The coding therefore has the resolution "
+      f"of the {s.name} frame for every field (each sample decodes to the very wire values a {s.name} frame of it "
+      "carries: tests/protocol/test_batch.py), and a wider time: `t_first` counts the same "
+      f"{b.time.scale:g} s unit in 32 bits (wraps after {(1 << 32) * b.time.scale / 86400:.2f} days).")
+    w("")
+    w("The encoder picks, per field and per batch, the predictor that gives the narrower width (previous sample on "
+      "a tie) and the smallest width that holds every residual of the batch; it adds samples while the frame stays "
+      "within its byte budget (one RF packet) and at most `max_samples`. The C++ `rfv::proto::BatchEncoder` "
+      "(protocol/cpp/rfv_batch.hpp) and `rfv.protocol.batch.BatchEncoder` make the same decisions and write the "
+      "same bytes.")
+    w("")
+    w("Counting: sample i of a batch has the sample index `first_index + i x decimation` (telemetry periods since "
+      "boot) and the board time above, both exact, so a receiver tells a sample that was not sent (declared by the "
+      "decimation) from a sample that was lost (an index missing between received batches), across any dropout "
+      "shorter than 2^32 periods. A batch whose first sample carries `streaming_restarted` starts a new boot "
+      "segment, as a Telemetry frame with that flag does; a sample index lower than the previous one also means "
+      "the board restarted.")
+    w("")
+    per_field = [f"{f.name} {8 * f.size}" for f in s.fields]
+    w(f"Size arithmetic: a batch of n samples is {OVERHEAD} + {fixed} + ceil((n - 1) W / 8) bytes, W the sum of the "
+      f"{nf} field widths (at most {sum(8 * f.size for f in s.fields)} bits: " + ", ".join(per_field) + "). "
+      f"An RF packet of P bytes of RF data holds n = 1 + floor(8 (P - {OVERHEAD + fixed}) / W) samples. With H bytes "
+      "of RF packet overhead on the air, a sample costs (P + H) / n bytes on the air: with P = 100 "
+      "(802.15.4) and H = 31 (today's 63 bytes on the air for one 32-byte frame), <= 20 bytes per sample needs n >= 7, "
+      f"that is W <= {8 * (100 - OVERHEAD - fixed) // 6} bits per sample after the first (about "
+      f"{8 * (100 - OVERHEAD - fixed) / 6 / nf:.1f} bits per field); the single-sample frame costs "
+      f"{s.frame_size} + 31 = {s.frame_size + 31} bytes. The benchmarks print the figures measured on the "
+      "simulated board.")
+    w("")
 
 
 # ----------------------------------------------------------------------------------- main

@@ -78,14 +78,19 @@ bool FrameParser::scan() {
       continue;
     }
     if (n_ < kHeaderSize) return false;
-    const int size = payload_size(buf_[2]);
-    if (size < 0 || static_cast<std::size_t>(size) != buf_[1] || !accepts(buf_[2])) {
+    const std::size_t size = buf_[1];
+    if (!payload_len_ok(buf_[2], size) || !accepts(buf_[2])) {
       drop(1);
       ++bytes_discarded_;
       continue;
     }
-    const std::size_t total = static_cast<std::size_t>(size) + kFrameOverhead;
+    const std::size_t total = size + kFrameOverhead;
     if (n_ < total) return false;
+    if (!payload_consistent(buf_[2], buf_ + kHeaderSize, size)) {
+      drop(1);
+      ++bytes_discarded_;
+      continue;
+    }
     const uint16_t want = static_cast<uint16_t>(buf_[total - 2] | (buf_[total - 1] << 8));
     if (crc16(buf_ + 1, total - 3) != want) {
       ++crc_failures_;
@@ -96,7 +101,7 @@ bool FrameParser::scan() {
     frame_.msg_id = buf_[2];
     frame_.seq = buf_[3];
     frame_.payload = buf_ + kHeaderSize;
-    frame_.len = static_cast<std::size_t>(size);
+    frame_.len = size;
     // A board restart (docs/protocol.md, Sequence numbers and restarts): a Telemetry frame
     // flagged streaming_restarted that is not the first Telemetry frame starts a new boot
     // segment; the sequence step into it is not a loss.
@@ -107,6 +112,9 @@ bool FrameParser::scan() {
           (t.flags & TelemetryFlags::streaming_restarted) != 0) {
         restart = have_telemetry_;
       }
+      have_telemetry_ = true;
+    } else if (frame_.msg_id == TelemetryBatch::kId) {
+      if ((frame_.payload[TelemetryBatchLayout::kFirstFlagsOffset] & TelemetryFlags::streaming_restarted) != 0) restart = have_telemetry_;
       have_telemetry_ = true;
     }
     if (restart) {

@@ -23,3 +23,8 @@ def decode_frames_tool() -> Path:
 @pytest.fixture(scope="session")
 def encode_frames_tool() -> Path:
     return build_tool("encode_frames")
+
+
+@pytest.fixture(scope="session")
+def encode_batches_tool() -> Path:
+    return build_tool("encode_batches")

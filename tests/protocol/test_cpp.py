@@ -15,13 +15,15 @@ from rfv.protocol import codec, xbee
 from rfv.protocol import generated as g
 from rfv.protocol.stream import decode_all
 
-from rfv_protocol_testkit import CPP, CXXFLAGS, ROOT, damaged, rebooting, status_fields, telemetry_fields
+from rfv_protocol_testkit import (CPP, CXXFLAGS, ROOT, damaged, parse_cpp_lines, random_values, rebooting,
+                                  status_fields, telemetry_fields)
 
 ARM = ["arm-none-eabi-g++", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard", "-mthumb",
        "-fno-exceptions", "-fno-rtti", "-Os"]
 # beyond the firmware's own -Wall -Wextra -Werror -Wshadow: the runtime is clean under these too
 STRICT = ["-Wdouble-promotion", "-Wsign-conversion", "-Wold-style-cast", "-Wuseless-cast", "-Wcast-align"]
 USE_ALL = r"""
+#include "rfv_batch.hpp"
 #include "rfv_frame.hpp"
 using namespace rfv::proto;
 // Instantiates every template of the runtime so that all of it is compiled and checked.
@@ -41,6 +43,11 @@ std::size_t use_all(uint8_t* out, std::size_t cap, const uint8_t* in, std::size_
   XbeeTxOptions o; o.escaped = true;
   XbeePacker pk(o);
   pk.add(in, n < 32 ? n : 32);
+  TelemetryBatchEncoder be(100);
+  be.add(t, 0);
+  be.add(t, 1, 1);
+  w += be.finish(7, out, cap);
+  decode_batch<TelemetryBatchLayout>(in, n, [&w](uint32_t, uint32_t, const Telemetry&) { ++w; });
   return w + pk.flush(out, cap);
 }
 """
@@ -65,21 +72,6 @@ def test_runtime_compiles_warning_free_without_heap_or_exceptions(tmp_path, comp
     for bad in ("operator new", "operator delete", "malloc", "free", "__cxa_throw",
                 "__cxa_allocate_exception", "printf"):
         assert bad not in undefined, f"{bad} used by the runtime:\n{undefined}"
-
-
-def parse_cpp_lines(text: str):
-    frames, counts = [], None
-    for line in text.splitlines():
-        parts = line.split(",")
-        if parts[0] == "counts":
-            counts = {k: int(v) for k, v in (p.split("=") for p in parts[1:])}
-            continue
-        fields = {}
-        for p in parts[2:]:
-            k, v = p.split("=")
-            fields[k] = float(v) if any(c in v for c in ".en") else int(v)
-        frames.append((parts[0], int(parts[1]), fields))
-    return frames, counts
 
 
 def test_cpp_decodes_python_commands_through_garbage(tmp_path, decode_frames_tool):
@@ -143,34 +135,6 @@ def test_python_transmit_requests_equal_the_cpp_packer(name, escaped):
     # API mode 2: no raw 0x7E, XON or XOFF inside a frame; without escaping there are some
     raw_special = sum(data[f.offset + 1:f.end].count(b) for f in frames for b in (b"\x7e", b"\x11", b"\x13"))
     assert (raw_special == 0) == escaped
-
-
-def random_values(spec, rng, n):
-    """n value sets for a message: in range, beyond it, at the edges, exact ties, NaN, inf."""
-    out = []
-    for _ in range(n):
-        vals = {}
-        for f in spec.fields:
-            if f.type == "f32":
-                vals[f.name] = float(rng.choice([rng.normal() * 10.0 ** rng.integers(-6, 6), 0.0, 1e39]))
-            elif f.scale is None:
-                vals[f.name] = int(rng.integers(f.raw_min, f.raw_max + 1))
-            else:
-                lo, hi = f.raw_min * f.scale, f.raw_max * f.scale
-                kind = rng.integers(0, 8)
-                if kind == 0:
-                    v = float(rng.integers(f.raw_min, f.raw_max) + 0.5) * f.scale  # ties (exact when scale is 2^-k)
-                elif kind == 1:
-                    v = float(rng.choice([lo, hi, lo - f.scale / 2, hi + f.scale / 2, hi + f.scale]))
-                elif kind == 2:
-                    v = float(rng.choice([np.nan, np.inf, -np.inf]))
-                elif kind == 3:
-                    v = float(rng.normal() * 10.0 ** rng.integers(0, 9))  # far out (wraps or saturates)
-                else:
-                    v = float(rng.uniform(lo, hi))
-                vals[f.name] = v
-        out.append(vals)
-    return out
 
 
 def test_cpp_and_python_encoders_give_the_same_bytes(tmp_path, encode_frames_tool):

@@ -67,7 +67,9 @@ def test_python_table_agrees_with_the_toml():
             assert (fs.name, fs.type, fs.offset) == (f["name"], f["type"], offset)
             assert fs.scale == f.get("scale") and fs.wrap == f.get("wrap", False)
             offset += sizes[f["type"]]
-        assert spec.payload_size == offset and spec.frame_size == offset + 6
+        assert spec.payload_size == offset and spec.frame_size == spec.min_payload + 6
+        if "batch" not in m:
+            assert spec.min_payload == spec.max_payload == offset and spec.batch is None
     assert g.BITS["TelemetryFlags"] == {k: v for k, v in data["bits"]["TelemetryFlags"].items() if k != "doc"}
 
 

@@ -12,6 +12,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rfv.protocol import codec
@@ -31,7 +32,8 @@ def build_tool(name: str) -> Path:
     BUILD.mkdir(parents=True, exist_ok=True)
     out = BUILD / name
     sources = [CPP / "tools" / f"{name}.cpp", CPP / "rfv_frame.cpp"]
-    deps = sources + [CPP / "rfv_frame.hpp", CPP / "rfv_protocol.hpp"]
+    deps = sources + [CPP / "rfv_frame.hpp", CPP / "rfv_protocol.hpp", CPP / "rfv_runtime.hpp",
+                      CPP / "rfv_batch.hpp"]
     with open(BUILD / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not out.exists() or out.stat().st_mtime < max(p.stat().st_mtime for p in deps):
@@ -128,3 +130,46 @@ def rebooting(seed: int, n: int = 600, damage: bool = True) -> tuple[bytes, int]
             out += bytes(rng.randrange(256) for _ in range(rng.randint(1, 20)))
         out += f
     return bytes(out), restarts
+
+
+def parse_cpp_lines(text: str):
+    frames, counts = [], None
+    for line in text.splitlines():
+        parts = line.split(",")
+        if parts[0] == "counts":
+            counts = {k: int(v) for k, v in (p.split("=") for p in parts[1:])}
+            continue
+        fields = {}
+        for p in parts[2:]:
+            k, v = p.split("=")
+            fields[k] = float(v) if any(c in v for c in ".en") else int(v)
+        frames.append((parts[0], int(parts[1]), fields))
+    return frames, counts
+
+
+def random_values(spec, rng, n):
+    """n value sets for a message: in range, beyond it, at the edges, exact ties, NaN, inf."""
+    out = []
+    for _ in range(n):
+        vals = {}
+        for f in spec.fields:
+            if f.type == "f32":
+                vals[f.name] = float(rng.choice([rng.normal() * 10.0 ** rng.integers(-6, 6), 0.0, 1e39]))
+            elif f.scale is None:
+                vals[f.name] = int(rng.integers(f.raw_min, f.raw_max + 1))
+            else:
+                lo, hi = f.raw_min * f.scale, f.raw_max * f.scale
+                kind = rng.integers(0, 8)
+                if kind == 0:
+                    v = float(rng.integers(f.raw_min, f.raw_max) + 0.5) * f.scale  # ties (exact when scale is 2^-k)
+                elif kind == 1:
+                    v = float(rng.choice([lo, hi, lo - f.scale / 2, hi + f.scale / 2, hi + f.scale]))
+                elif kind == 2:
+                    v = float(rng.choice([np.nan, np.inf, -np.inf]))
+                elif kind == 3:
+                    v = float(rng.normal() * 10.0 ** rng.integers(0, 9))  # far out (wraps or saturates)
+                else:
+                    v = float(rng.uniform(lo, hi))
+                vals[f.name] = v
+        out.append(vals)
+    return out

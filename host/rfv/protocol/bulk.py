@@ -25,15 +25,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rfv.protocol import batch as batch_codec
 from rfv.protocol import generated as g
 from rfv.protocol import xbee
 from rfv.protocol.crc import CRC_TABLE
-from rfv.protocol.stream import DETECT_WINDOW, RESTART_MASK
+from rfv.protocol.stream import _BATCH_FLAGS_OFFSET, DETECT_WINDOW, RESTART_MASK
 from rfv.protocol.table import telemetry_table
 
-_SIZE_BY_ID = np.full(256, -1, dtype=np.int16)
+_SIZE_BY_ID = np.full(256, -1, dtype=np.int16)  # fixed-size messages
+_BATCH = np.zeros(256, dtype=bool)  # batch messages (variable length)
+_MIN_LEN = np.zeros(256, dtype=np.int16)
+_MAX_LEN = np.zeros(256, dtype=np.int16)
 for _m in g.MESSAGES.values():
-    _SIZE_BY_ID[_m.id] = _m.payload_size
+    if _m.batch is None:
+        _SIZE_BY_ID[_m.id] = _m.payload_size
+    else:
+        _BATCH[_m.id] = True
+        _MIN_LEN[_m.id], _MAX_LEN[_m.id] = _m.min_payload, _m.max_payload
 _TEL = g.MESSAGES["Telemetry"]
 _NP_TYPES = {"u8": "u1", "i8": "i1", "u16": "<u2", "i16": "<i2", "u32": "<u4", "i32": "<i4",
              "f32": "<f4"}
@@ -132,14 +140,16 @@ def _fields(cols: list[np.ndarray], spec: g.MessageSpec) -> dict[str, np.ndarray
 _BLOCK = 32768  # candidates checked at a time: the byte columns stay in cache
 
 
-def _check_group(a: np.ndarray, starts: np.ndarray, spec: g.MessageSpec):
-    """(CRC ok per frame, raw field arrays) for candidate frames of one message."""
+def _check_group(a: np.ndarray, starts: np.ndarray, spec: g.MessageSpec, size: int | None = None):
+    """(CRC ok per frame, raw field arrays) for candidate frames of one message (payload
+    `size`, default the message's fixed size; batch messages: their header fields)."""
+    size = spec.payload_size if size is None else size
     ok = np.empty(starts.size, dtype=bool)
     raw = {f.name: np.empty(starts.size, _NP_TYPES[f.type]) for f in spec.fields}
     for lo in range(0, starts.size, _BLOCK):
         hi = min(starts.size, lo + _BLOCK)
-        cols = _columns(a, starts[lo:hi], spec.payload_size)
-        ok[lo:hi] = _crc_ok(cols, spec.payload_size)
+        cols = _columns(a, starts[lo:hi], size)
+        ok[lo:hi] = _crc_ok(cols, size)
         for name, v in _fields(cols, spec).items():
             raw[name][lo:hi] = v
     return ok, raw
@@ -162,10 +172,17 @@ def scan_plain(a: np.ndarray) -> Scan:
         return Scan(empty, np.zeros(0, np.uint8), 0, {_TEL.id: zero})
     cand = np.flatnonzero(a[: n - g.HEADER_SIZE + 1] == g.SYNC)
     mid = a.take(cand + 2)
+    ln = a.take(cand + 1)
     size = _SIZE_BY_ID[mid]
-    ok = size == a.take(cand + 1)
-    cand, mid, size = cand[ok], mid[ok], size[ok].astype(np.int64)
+    var = _BATCH[mid]
+    ok = (size == ln) | (var & (ln >= _MIN_LEN[mid]) & (ln <= _MAX_LEN[mid]))
+    cand, mid, size = cand[ok], mid[ok], np.where(var[ok], ln[ok], size[ok]).astype(np.int64)
     ok = cand + size + g.FRAME_OVERHEAD <= n
+    if _BATCH[mid].any():  # batch candidates: as long as their header and descriptor say
+        for k in np.flatnonzero(_BATCH[mid] & ok):
+            c, L = int(cand[k]), int(size[k])
+            if batch_codec.expected_payload_size(a[c + 4:c + 4 + L].tobytes(), int(mid[k])) != L:
+                ok[k] = False
     if not ok.all():
         cand, mid, size = cand[ok], mid[ok], size[ok]
     valid = np.zeros(cand.size, dtype=bool)
@@ -173,7 +190,17 @@ def scan_plain(a: np.ndarray) -> Scan:
     for msg_id in np.unique(mid):
         sel = np.flatnonzero(mid == msg_id) if (mid != msg_id).any() else np.arange(mid.size)
         spec = g.MESSAGES_BY_ID[int(msg_id)]
-        ok, raw = _check_group(a, cand[sel], spec)
+        if spec.batch is None:
+            ok, raw = _check_group(a, cand[sel], spec)
+        else:  # one CRC pass per payload length
+            ok = np.zeros(sel.size, dtype=bool)
+            raw = {f.name: np.zeros(sel.size, _NP_TYPES[f.type]) for f in spec.fields}
+            for L in np.unique(size[sel]):
+                part = np.flatnonzero(size[sel] == L)
+                ok_p, raw_p = _check_group(a, cand[sel[part]], spec, int(L))
+                ok[part] = ok_p
+                for name, v in raw_p.items():
+                    raw[name][part] = v
         valid[sel] = ok
         groups[spec.id] = (sel, raw)
     vidx = np.flatnonzero(valid)
@@ -323,13 +350,19 @@ def decode_bytes(data: bytes, mode: str = "auto") -> DecodeResult:
         mode = "api"
     scan = scan_plain(a)
     starts, ids, crc_failures = scan.starts, scan.ids, scan.crc_failures
-    sizes = _SIZE_BY_ID[ids].astype(np.int64) + g.FRAME_OVERHEAD
+    sizes = a.take(starts + 1).astype(np.int64) + g.FRAME_OVERHEAD
     seqs = a.take(starts + 3)
     tel = ids == _TEL.id
-    tel_flags = np.asarray(scan.fields[_TEL.id]["flags"])
-    restart_rows = (tel_flags & RESTART_MASK) != 0
-    restart_rows[:1] = False  # the first Telemetry frame starts the first segment
-    restart_at = np.flatnonzero(tel)[restart_rows]  # frame indices (> 0: never the first frame)
+    carrying = tel | _BATCH[ids]  # frames that carry telemetry samples
+    flags = np.zeros(ids.size, dtype=np.uint8)
+    flags[tel] = np.asarray(scan.fields[_TEL.id]["flags"])
+    for bid, off in _BATCH_FLAGS_OFFSET.items():
+        sel = ids == bid
+        if sel.any():
+            flags[sel] = a.take(starts[sel] + g.HEADER_SIZE + off)
+    restart_rows = (flags[carrying] & RESTART_MASK) != 0
+    restart_rows[:1] = False  # the first telemetry-carrying frame starts the first segment
+    restart_at = np.flatnonzero(carrying)[restart_rows]  # frame indices (> 0: never the first)
     if seqs.size > 1:
         steps = (np.diff(seqs.astype(np.int64)) - 1) & 0xFF
         steps[restart_at - 1] = 0  # the step into a restart is not a loss

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "04b0cb4d3c43b8cb2d4b7989313206705496a481d3627445fba5a746817cfe42"
+DEFINITION_SHA256 = "e4a44d2280733e113e6845678b54d6b6e938e020af697ea965c109ad3d8bc377"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -44,6 +44,18 @@ class FieldSpec:
 
 
 @dataclass(frozen=True)
+class BatchSpec:
+    """How a batch message carries samples of another message (rfv.protocol.batch)."""
+
+    sample: str  # the sample message
+    time_field: str  # its board-time field, predicted one step per sample
+    time_step: int  # raw units of the time field per sample period
+    max_samples: int
+    descriptor_size: int  # bytes of the per-field predictor and width codes
+    first_size: int  # bytes of the first sample (its payload without the time field)
+
+
+@dataclass(frozen=True)
 class MessageSpec:
     name: str
     id: int
@@ -53,6 +65,9 @@ class MessageSpec:
     payload_size: int
     frame_size: int
     saturation_flag: tuple[str, str] | None  # (field, bit name)
+    min_payload: int  # payload bytes accepted: min_payload .. max_payload
+    max_payload: int
+    batch: BatchSpec | None = None  # batch messages: fields are the header
 
 
 class InsState(enum.IntEnum):
@@ -203,6 +218,47 @@ MESSAGES: dict[str, MessageSpec] = {
         payload_size=26,
         frame_size=32,
         saturation_flag=('flags', 'saturated'),
+        min_payload=26,
+        max_payload=26,
+    ),
+    "TelemetryBatch": MessageSpec(
+        name="TelemetryBatch",
+        id=0x03,
+        direction="board_to_host",
+        doc='Consecutive telemetry samples under one header: wide sample index and board time, the first sample whole, the others as bit-packed prediction residuals (docs/protocol.md, TelemetryBatch coding).',
+        fields=(
+            FieldSpec(
+                name="first_index", type="u32", offset=0, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='index of the first sample: telemetry periods since boot (0 = the first period)',
+            ),
+            FieldSpec(
+                name="t_first", type="u32", offset=4, size=4, struct_char="I",
+                scale=0.0001, unit='s', wrap=True, unwrap='forward',
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc="board time of the first sample, modulo 429496.7296 s (its low 16 bits are that sample's Telemetry t_board)",
+            ),
+            FieldSpec(
+                name="count", type="u8", offset=8, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='samples in this batch (1 .. max_samples)',
+            ),
+            FieldSpec(
+                name="decimation", type="u8", offset=9, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='k >= 1: the batch carries every k-th sample (indices first_index + i k); the others were not sent',
+            ),
+        ),
+        payload_size=10,
+        frame_size=49,
+        saturation_flag=None,
+        min_payload=43,
+        max_payload=255,
+        batch=BatchSpec(sample="Telemetry", time_field="t_board", time_step=20, max_samples=32,
+                        descriptor_size=9, first_size=24),
     ),
     "Status": MessageSpec(
         name="Status",
@@ -316,6 +372,8 @@ MESSAGES: dict[str, MessageSpec] = {
         payload_size=32,
         frame_size=38,
         saturation_flag=None,
+        min_payload=32,
+        max_payload=32,
     ),
     "Command": MessageSpec(
         name="Command",
@@ -339,6 +397,8 @@ MESSAGES: dict[str, MessageSpec] = {
         payload_size=2,
         frame_size=8,
         saturation_flag=None,
+        min_payload=2,
+        max_payload=2,
     ),
     "Ack": MessageSpec(
         name="Ack",
@@ -368,6 +428,8 @@ MESSAGES: dict[str, MessageSpec] = {
         payload_size=3,
         frame_size=9,
         saturation_flag=None,
+        min_payload=3,
+        max_payload=3,
     ),
     "Config": MessageSpec(
         name="Config",
@@ -505,11 +567,14 @@ MESSAGES: dict[str, MessageSpec] = {
         payload_size=69,
         frame_size=75,
         saturation_flag=None,
+        min_payload=69,
+        max_payload=69,
     ),
 }
 MESSAGES_BY_ID: dict[int, MessageSpec] = {m.id: m for m in MESSAGES.values()}
 
 TELEMETRY_ID = 0x01
+TELEMETRYBATCH_ID = 0x03
 STATUS_ID = 0x02
 COMMAND_ID = 0x10
 ACK_ID = 0x11
@@ -532,6 +597,12 @@ STRUCTS: dict[str, cs.Struct] = {
         "alpha_dot" / cs.Int16sl,
         "yF_dot" / cs.Int16sl,
         "sigma_dot_odom" / cs.Int16sl,
+    ),
+    "TelemetryBatch": cs.Struct(
+        "first_index" / cs.Int32ul,
+        "t_first" / cs.Int32ul,
+        "count" / cs.Int8ul,
+        "decimation" / cs.Int8ul,
     ),
     "Status": cs.Struct(
         "uptime" / cs.Int32ul,

@@ -28,6 +28,7 @@ from __future__ import annotations
 import bisect
 from dataclasses import dataclass, field
 
+from rfv.protocol import batch as batch_codec
 from rfv.protocol import codec
 from rfv.protocol import generated as g
 from rfv.protocol.crc import crc16
@@ -36,7 +37,16 @@ from rfv.protocol.xbee import ApiFrameParser
 # Enough bytes to hold a whole API frame (escaped, up to 2 x 300 bytes) from any start point.
 DETECT_WINDOW = 1200
 
-_SIZE_BY_ID = {m.id: m.payload_size for m in g.MESSAGES.values()}
+_LEN_RANGE = {m.id: (m.min_payload, m.max_payload) for m in g.MESSAGES.values()}
+_BATCH_IDS = {m.id for m in g.MESSAGES.values() if m.batch is not None}
+_BATCH_FLAGS_OFFSET = {}  # batch id -> payload offset of the first sample's flags
+for _m in g.MESSAGES.values():
+    if _m.batch is not None:
+        _lay = batch_codec.layout(_m.name)
+        _tf = _lay.fields[_lay.time_index]
+        _ff = next(f for f in _lay.fields if f.bits == "TelemetryFlags")
+        _BATCH_FLAGS_OFFSET[_m.id] = (_lay.header_size + _lay.descriptor_size + _ff.offset
+                                      - (_tf.size if _ff.offset > _tf.offset else 0))
 _TEL_ID = g.MESSAGES["Telemetry"].id
 _FLAGS_OFFSET = next(f.offset for f in g.MESSAGES["Telemetry"].fields if f.bits == "TelemetryFlags")
 RESTART_MASK = 1 << g.BITS["TelemetryFlags"]["streaming_restarted"]
@@ -52,6 +62,7 @@ class Frame:
     fields: dict  # physical values, SI units; wrap fields as sent (angles modulo 2 pi)
     offset: int  # input offset of the sync byte (API mode: of the API frame that carried it)
     raw: dict = field(default_factory=dict, repr=False)  # wire values (integers)
+    batch: batch_codec.DecodedBatch | None = field(default=None, repr=False)  # batch messages
 
 
 class FrameScanner:
@@ -89,8 +100,10 @@ class FrameScanner:
                     self.bytes_discarded += 1
                     continue
                 break
-            size = _SIZE_BY_ID.get(buf[i + 2])
-            if size is None or size != buf[i + 1]:
+            mid = buf[i + 2]
+            size = buf[i + 1]
+            lo, hi = _LEN_RANGE.get(mid, (1, 0))
+            if not lo <= size <= hi:
                 pos = i + 1
                 self.bytes_discarded += 1
                 continue
@@ -101,6 +114,11 @@ class FrameScanner:
                     self.bytes_discarded += 1
                     continue
                 break
+            if mid in _BATCH_IDS and batch_codec.expected_payload_size(
+                    bytes(buf[i + 4:i + 4 + size]), mid) != size:
+                pos = i + 1
+                self.bytes_discarded += 1
+                continue
             if crc16(buf[i + 1:i + total - 2]) != buf[i + total - 2] | (buf[i + total - 1] << 8):
                 self.crc_failures += 1
                 pos = i + 1
@@ -108,8 +126,11 @@ class FrameScanner:
                 continue
             seq = buf[i + 3]
             restart = False
-            if buf[i + 2] == _TEL_ID:
+            if mid == _TEL_ID:
                 restart = self._have_telemetry and bool(buf[i + 4 + _FLAGS_OFFSET] & RESTART_MASK)
+                self._have_telemetry = True
+            elif mid in _BATCH_IDS:
+                restart = self._have_telemetry and bool(buf[i + 4 + _BATCH_FLAGS_OFFSET[mid]] & RESTART_MASK)
                 self._have_telemetry = True
             if restart:
                 self.restarts += 1
@@ -250,10 +271,16 @@ class StreamDecoder:
     def _frames(self, found, offset_map) -> list[Frame]:
         out = []
         for pos, msg_id, seq, payload in found:
-            raw = codec.decode_raw(msg_id, payload)
+            decoded = None
+            if msg_id in _BATCH_IDS:
+                decoded = batch_codec.decode_batch(payload, msg_id)
+                raw = codec.decode_raw(msg_id, payload[:g.MESSAGES_BY_ID[msg_id].payload_size])
+            else:
+                raw = codec.decode_raw(msg_id, payload)
             out.append(Frame(name=_NAME_BY_ID[msg_id], msg_id=msg_id, seq=seq,
                              fields=codec.physical_fields(msg_id, raw),
-                             offset=pos if offset_map is None else offset_map(pos), raw=raw))
+                             offset=pos if offset_map is None else offset_map(pos), raw=raw,
+                             batch=decoded))
         return out
 
 

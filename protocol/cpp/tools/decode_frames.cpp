@@ -10,6 +10,7 @@
 #include <string>
 #include <type_traits>
 
+#include "rfv_batch.hpp"
 #include "rfv_frame.hpp"
 
 using namespace rfv::proto;
@@ -29,6 +30,27 @@ void print(const FrameParser& p) {
     }
   });
   std::printf("\n");
+}
+
+// A batch: its header line, then one `TelemetryBatch.sample,seq,index=..,time=..,field=..` line
+// per sample (time: the wide board time in t_board units).
+void print_batch(const FrameParser& p) {
+  if (p.frame().msg_id != TelemetryBatch::kId) return;
+  print<TelemetryBatch>(p);
+  const unsigned seq = p.frame().seq;
+  decode_batch<TelemetryBatchLayout>(p.frame().payload, p.frame().len,
+                                     [seq](uint32_t index, uint32_t time, const Telemetry& t) {
+    std::printf("TelemetryBatch.sample,%u,index=%lu,time=%lu", seq, static_cast<unsigned long>(index),
+                static_cast<unsigned long>(time));
+    for_each_field(t, [](const char* name, auto value) {
+      if constexpr (std::is_floating_point_v<decltype(value)>) {
+        std::printf(",%s=%.17g", name, static_cast<double>(value));
+      } else {
+        std::printf(",%s=%lld", name, static_cast<long long>(value));
+      }
+    });
+    std::printf("\n");
+  });
 }
 
 }  // namespace
@@ -58,6 +80,7 @@ int main(int argc, char** argv) {
       print<Command>(p);
       print<Ack>(p);
       print<Config>(p);
+      print_batch(p);
     } while (p.next());
   }
   std::fclose(f);

@@ -1,0 +1,333 @@
+"""Batch messages (TelemetryBatch): consecutive samples of a fixed message under one header.
+
+The coding (docs/protocol.md, "TelemetryBatch coding"; the C++ twin is protocol/cpp/rfv_batch.hpp,
+byte for byte):
+
+    header     the batch message's fields: first_index u32, t_first u32 (the wide board time of
+               the first sample), count u8, decimation u8 (sample i has index first_index + i k)
+    descriptor per sample field, LSB first: the time field a 4-bit width code; every other
+               field a predictor bit (0: previous sample, 1: linear extrapolation) then a 4-bit
+               width code (0..14 bits; 15 means 16 bits); padded to whole bytes
+    first      the first sample's payload without its time field (exact wire values)
+    residuals  for samples 1 .. count-1, sample-major, field by field: the zigzag-coded
+               prediction residual in its field's width, LSB first; padded to whole bytes
+
+The time field is predicted one decimation step on (k x time_step wire units) from the previous
+sample's wide time; its residual must lie in [-32768, 32767]. Every other field is predicted in
+its wire type's modular arithmetic, so any value is representable: the coding is lossless.
+
+`BatchEncoder` mirrors the C++ encoder's decisions exactly (when a sample no longer fits, the
+predictor and width choices), so both give the same bytes for the same samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rfv.protocol import codec
+from rfv.protocol import generated as g
+
+WIDTH_CODE_BITS = 4
+WIDE_CODE = 15  # width code meaning 16 bits
+TIME_SPAN = 1 << 32
+
+
+def coded_width(z_max: int) -> int:
+    """The width (bits) a field with largest zigzag value `z_max` is sent with."""
+    w = int(z_max).bit_length()
+    return w if w <= 14 else 16
+
+
+def width_code(width: int) -> int:
+    return width if width <= 14 else WIDE_CODE
+
+
+def code_width(code: int) -> int:
+    return code if code <= 14 else 16
+
+
+def zigzag(r: int) -> int:
+    return (r << 1) if r >= 0 else ((-r) << 1) - 1
+
+
+def unzigzag(z: int) -> int:
+    return (z >> 1) if not z & 1 else -((z + 1) >> 1)
+
+
+def _signed(r: int, span: int) -> int:
+    r %= span
+    return r - span if r >= span // 2 else r
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The batch layout of a batch message, from the generated specs."""
+
+    spec: g.MessageSpec
+    sample: g.MessageSpec
+    time_index: int
+    time_step: int
+    max_samples: int
+
+    @property
+    def header_size(self) -> int:
+        return self.spec.payload_size
+
+    @property
+    def descriptor_size(self) -> int:
+        return self.spec.batch.descriptor_size
+
+    @property
+    def first_size(self) -> int:
+        return self.spec.batch.first_size
+
+    @property
+    def fields(self) -> tuple[g.FieldSpec, ...]:
+        return self.sample.fields
+
+
+def layout(name_or_id: str | int = "TelemetryBatch") -> Layout:
+    spec = codec.message(name_or_id)
+    if spec.batch is None:
+        raise codec.CodecError(f"{spec.name} is not a batch message")
+    b = spec.batch
+    sample = g.MESSAGES[b.sample]
+    ti = next(i for i, f in enumerate(sample.fields) if f.name == b.time_field)
+    return Layout(spec, sample, ti, b.time_step, b.max_samples)
+
+
+class BitWriter:
+    def __init__(self) -> None:
+        self.acc = 0
+        self.n = 0
+
+    def put(self, value: int, width: int) -> None:
+        self.acc |= (value & ((1 << width) - 1)) << self.n
+        self.n += width
+
+    def bytes(self) -> bytes:
+        return self.acc.to_bytes((self.n + 7) // 8, "little")
+
+
+class BatchEncoder:
+    """Collects samples into one batch frame (the C++ rfv::proto::BatchEncoder, same decisions).
+
+        enc = BatchEncoder(budget=100)        # frame bytes at most (sync .. CRC)
+        if not enc.add(sample, index):        # sample: the sample message's physical fields
+            frame = enc.finish(seq); enc.add(sample, index)
+    """
+
+    def __init__(self, budget: int = g.MAX_PAYLOAD + g.FRAME_OVERHEAD,
+                 name: str = "TelemetryBatch") -> None:
+        self.layout = layout(name)
+        self.set_budget(budget)
+        self.clear()
+
+    def set_budget(self, budget: int) -> None:
+        """Frame bytes a batch may take; a one-sample batch is always allowed."""
+        lo = self.layout.spec.min_payload + g.FRAME_OVERHEAD
+        self.budget = max(lo, min(int(budget), g.MAX_PAYLOAD + g.FRAME_OVERHEAD))
+
+    def clear(self) -> None:
+        self.u: list[list[int]] = []  # wire values, unsigned (time field: wide time)
+        self.first_payload = b""
+        self.first_index = 0
+        self.decimation = 1
+        n = len(self.layout.fields)
+        self.zmax = [[0, 0] for _ in range(n)]  # per field: largest zigzag residual per predictor
+        self.saturated = False  # of the last sample added
+
+    @property
+    def count(self) -> int:
+        return len(self.u)
+
+    def _widths(self, zmax) -> tuple[list[int], list[int]]:
+        """(predictor, width) per field for the residual maxima `zmax`."""
+        pred, width = [], []
+        for i, (z0, z1) in enumerate(zmax):
+            w0, w1 = coded_width(z0), coded_width(z1)
+            use_linear = i != self.layout.time_index and w1 < w0
+            pred.append(1 if use_linear else 0)
+            width.append(w1 if use_linear else w0)
+        return pred, width
+
+    def _payload_size(self, count: int, zmax) -> int:
+        lay = self.layout
+        bits = (count - 1) * sum(self._widths(zmax)[1])
+        return lay.header_size + lay.descriptor_size + lay.first_size + (bits + 7) // 8
+
+    def frame_size(self) -> int:
+        """Frame bytes finish() would write now (0 if empty)."""
+        return self._payload_size(self.count, self.zmax) + g.FRAME_OVERHEAD if self.u else 0
+
+    def add(self, sample: dict, index: int, decimation: int = 1) -> bool:
+        """Appends one sample (physical values of the sample message's fields) with its sample
+        index; False (nothing appended) if the batch is full for the budget or max_samples, or
+        the sample is not the next one (index first_index + count k, same k) or its board time
+        is more than 32767 units off one step: finish() first."""
+        lay = self.layout
+        if not 1 <= decimation <= 255:
+            raise codec.CodecError(f"decimation {decimation} outside 1..255")
+        payload, sat = codec.encode_payload(lay.sample.name, **sample)
+        raw = codec.decode_raw(lay.sample.id, payload)
+        tf = lay.fields[lay.time_index]
+        wide, _ = codec.quantise(lay.spec.fields[1], sample[tf.name])
+        u = [int(raw[f.name]) % f.span for f in lay.fields]
+        u[lay.time_index] = int(wide)
+        n = self.count
+        if n == 0:
+            self.u = [u]
+            self.first_index = index % TIME_SPAN
+            self.decimation = decimation
+            self.first_payload = payload
+            self.saturated = sat
+            return True
+        if n >= lay.max_samples or decimation != self.decimation or \
+                index % TIME_SPAN != (self.first_index + n * decimation) % TIME_SPAN:
+            return False
+        zmax = [list(z) for z in self.zmax]
+        prev = self.u[-1]
+        prev2 = self.u[-2] if n >= 2 else prev
+        for i, f in enumerate(lay.fields):
+            if i == lay.time_index:
+                r = (u[i] - prev[i] - decimation * lay.time_step) % TIME_SPAN
+                r = r - TIME_SPAN if r >= TIME_SPAN // 2 else r
+                if not -32768 <= r <= 32767:
+                    return False
+                zmax[i][0] = max(zmax[i][0], zigzag(r))
+                zmax[i][1] = zmax[i][0]
+                continue
+            r0 = _signed(u[i] - prev[i], f.span)
+            r1 = _signed(u[i] - (2 * prev[i] - prev2[i]), f.span)
+            zmax[i][0] = max(zmax[i][0], zigzag(r0))
+            zmax[i][1] = max(zmax[i][1], zigzag(r1))
+        if self._payload_size(n + 1, zmax) + g.FRAME_OVERHEAD > self.budget:
+            return False
+        self.u.append(u)
+        self.zmax = zmax
+        self.saturated = sat
+        return True
+
+    def payload(self) -> bytes:
+        lay = self.layout
+        n = self.count
+        if n == 0:
+            raise codec.CodecError("empty batch")
+        pred, width = self._widths(self.zmax)
+        head = {"first_index": self.first_index, "t_first": 0, "count": n,
+                "decimation": self.decimation}
+        hdr = bytearray(g.STRUCTS[lay.spec.name].build(head))
+        t_off = lay.spec.fields[1].offset
+        hdr[t_off:t_off + 4] = int(self.u[0][lay.time_index]).to_bytes(4, "little")
+        desc = BitWriter()
+        for i in range(len(lay.fields)):
+            if i != lay.time_index:
+                desc.put(pred[i], 1)
+            desc.put(width_code(width[i]), WIDTH_CODE_BITS)
+        desc_b = desc.bytes().ljust(lay.descriptor_size, b"\0")
+        tf = lay.fields[lay.time_index]
+        first = self.first_payload[:tf.offset] + self.first_payload[tf.offset + tf.size:]
+        res = BitWriter()
+        for s in range(1, n):
+            cur, prev = self.u[s], self.u[s - 1]
+            prev2 = self.u[s - 2] if s >= 2 else prev
+            for i, f in enumerate(lay.fields):
+                if i == lay.time_index:
+                    r = _signed(cur[i] - prev[i] - self.decimation * lay.time_step, TIME_SPAN)
+                elif pred[i]:
+                    r = _signed(cur[i] - (2 * prev[i] - prev2[i]), f.span)
+                else:
+                    r = _signed(cur[i] - prev[i], f.span)
+                res.put(zigzag(r), width[i])
+        return bytes(hdr) + desc_b + first + res.bytes()
+
+    def finish(self, seq: int) -> bytes:
+        """The batch as one frame with sequence number `seq`; the encoder is then empty."""
+        frame = codec.frame_bytes(self.layout.spec.id, seq, self.payload())
+        self.clear()
+        return frame
+
+
+@dataclass
+class DecodedBatch:
+    first_index: int
+    t_first: int  # wide board time of the first sample, raw units
+    count: int
+    decimation: int
+    index: np.ndarray  # int64, sample index of each sample (first_index + i k, not reduced)
+    time: np.ndarray  # int64, wide board time of each sample (raw units, not reduced)
+    raw: dict  # sample field name -> int64 array of wire values (signed types signed)
+
+
+def expected_payload_size(payload: bytes, name: str = "TelemetryBatch") -> int:
+    """The payload length the header and descriptor of `payload` imply; 0 if they are invalid
+    (count or decimation 0, or the bytes too short to tell)."""
+    lay = layout(name)
+    need = lay.header_size + lay.descriptor_size
+    if len(payload) < need:
+        return 0
+    hdr = g.STRUCTS[lay.spec.name].parse(bytes(payload[:lay.header_size]))
+    if hdr["count"] < 1 or hdr["decimation"] < 1:
+        return 0
+    widths = _descriptor(lay, payload)[1]
+    bits = (hdr["count"] - 1) * sum(widths)
+    return need + lay.first_size + (bits + 7) // 8
+
+
+def _descriptor(lay: Layout, payload: bytes) -> tuple[list[int], list[int]]:
+    acc = int.from_bytes(payload[lay.header_size:lay.header_size + lay.descriptor_size], "little")
+    pred, width = [], []
+    for i in range(len(lay.fields)):
+        p = 0
+        if i != lay.time_index:
+            p = acc & 1
+            acc >>= 1
+        pred.append(p)
+        width.append(code_width(acc & 0xF))
+        acc >>= WIDTH_CODE_BITS
+    return pred, width
+
+
+def decode_batch(payload: bytes, name: str = "TelemetryBatch") -> DecodedBatch:
+    """Decodes one batch payload; CodecError if its length is not the one it implies."""
+    lay = layout(name)
+    if expected_payload_size(payload, name) != len(payload):
+        raise codec.CodecError(f"{lay.spec.name}: inconsistent payload of {len(payload)} bytes")
+    hdr = g.STRUCTS[lay.spec.name].parse(bytes(payload[:lay.header_size]))
+    n, k = hdr["count"], hdr["decimation"]
+    pred, width = _descriptor(lay, payload)
+    pos = lay.header_size + lay.descriptor_size
+    first = payload[pos:pos + lay.first_size]
+    tf = lay.fields[lay.time_index]
+    full = first[:tf.offset] + bytes(tf.size) + first[tf.offset:]
+    r0 = codec.decode_raw(lay.sample.id, full)
+    u = [[int(r0[f.name]) % f.span for f in lay.fields]]
+    u[0][lay.time_index] = hdr["t_first"]
+    acc = int.from_bytes(payload[pos + lay.first_size:], "little")
+    for s in range(1, n):
+        prev = u[-1]
+        prev2 = u[-2] if s >= 2 else prev
+        cur = []
+        for i, f in enumerate(lay.fields):
+            z = acc & ((1 << width[i]) - 1)
+            acc >>= width[i]
+            r = unzigzag(z)
+            if i == lay.time_index:
+                cur.append(prev[i] + k * lay.time_step + r)
+            elif pred[i]:
+                cur.append((2 * prev[i] - prev2[i] + r) % f.span)
+            else:
+                cur.append((prev[i] + r) % f.span)
+        u.append(cur)
+    arr = np.array(u, dtype=np.int64).reshape(n, len(lay.fields))
+    raw = {}
+    for i, f in enumerate(lay.fields):
+        col = arr[:, i] if i != lay.time_index else arr[:, i] % f.span
+        if f.raw_min < 0:
+            col = np.where(col > f.raw_max, col - f.span, col)
+        raw[f.name] = col
+    return DecodedBatch(first_index=hdr["first_index"], t_first=hdr["t_first"], count=n,
+                        decimation=k, index=hdr["first_index"] + k * np.arange(n, dtype=np.int64),
+                        time=arr[:, lay.time_index].copy(), raw=raw)

@@ -1,0 +1,262 @@
+// Batch messages (TelemetryBatch): consecutive samples under one header, compactly coded.
+// Hand-written runtime; the layout constants (field offsets and widths, header offsets, time
+// step) are generated into rfv_protocol.hpp as <Batch>Layout. The coding, byte for byte equal
+// to host/rfv/protocol/batch.py (docs/protocol.md, "TelemetryBatch coding"):
+//   header      first_index u32, t_first u32 (wide board time of the first sample), count u8,
+//               decimation u8 (sample i has index first_index + i k)
+//   descriptor  per sample field, LSB first: the time field a 4-bit width code; every other
+//               field a predictor bit (0 previous sample, 1 linear extrapolation) then a 4-bit
+//               width code (0..14 bits, 15 = 16 bits); padded to whole bytes
+//   first       the first sample's payload without its time field
+//   residuals   samples 1..count-1, sample-major, each field's zigzag residual in its width
+// The time field is predicted k x kTimeStep on from the previous sample's wide time; every
+// other field in its wire type's modular arithmetic, so the coding is lossless.
+//
+// Firmware use (one encoder, one RF packet budget):
+//   rfv::proto::TelemetryBatchEncoder batch(max_rf_frame_bytes);
+//   if (!batch.add(sample, index, k)) { send(buf, batch.finish(seq++, buf, sizeof buf));
+//                                       batch.add(sample, index, k); }
+// No heap, no exceptions, no hardware headers; C++17.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "rfv_frame.hpp"
+#include "rfv_protocol.hpp"
+
+namespace rfv {
+namespace proto {
+
+template <class L>
+class BatchEncoder {
+public:
+    using Sample = typename L::Sample;
+    static constexpr std::size_t kMinFrameSize = L::Header::kMinPayloadSize + kFrameOverhead;
+    static constexpr std::size_t kMaxFrameSize = L::Header::kMaxPayloadSize + kFrameOverhead;
+
+    explicit BatchEncoder(std::size_t frame_budget = kMaxFrameSize) { set_budget(frame_budget); }
+
+    // Frame bytes (sync .. CRC) a batch may take, clamped to [kMinFrameSize, kMaxFrameSize]:
+    // a one-sample batch is always accepted.
+    void set_budget(std::size_t frame_bytes) {
+        budget_ = frame_bytes < kMinFrameSize ? kMinFrameSize
+                                              : (frame_bytes > kMaxFrameSize ? kMaxFrameSize : frame_bytes);
+    }
+    std::size_t budget() const { return budget_; }
+
+    // Appends one sample with its sample index (telemetry periods since boot) and decimation
+    // k >= 1. False (nothing appended) if the batch is full (budget or kMaxSamples), the sample
+    // is not the next one (index first_index + count k with the same k), or its board time is
+    // more than 32767 units off one step: finish() first, then add it again. *saturated (if
+    // given) is whether a field of the sample saturated (its flags then carry the saturated bit,
+    // as the Telemetry frame's would).
+    bool add(const Sample& s, uint32_t index, uint8_t decimation = 1, bool* saturated = nullptr) {
+        if (decimation == 0) return false;
+        uint8_t p[L::kSamplePayloadSize] = {};
+        bool sat = false;
+        encode(s, p, &sat);
+        bool sat_t = false;
+        const uint32_t t = static_cast<uint32_t>(
+            detail::quantise_wrap(L::time_of(s), L::kTimeScale, 0, int64_t(1) << 32, &sat_t));
+        uint16_t u[L::kFields];
+        for (std::size_t i = 0; i < L::kFields; ++i) {
+            u[i] = L::kBits[i] == 8 ? p[L::kOffset[i]] : detail::get_u16(p + L::kOffset[i]);
+        }
+        if (n_ == 0) {
+            std::memcpy(u_[0], u, sizeof u);
+            t_[0] = t;
+            std::memcpy(first_, p, sizeof first_);
+            first_index_ = index;
+            decimation_ = decimation;
+            n_ = 1;
+            if (saturated != nullptr) *saturated = sat;
+            return true;
+        }
+        if (n_ >= L::kMaxSamples || decimation != decimation_ ||
+            index != first_index_ + uint32_t(n_) * uint32_t(decimation_)) {
+            return false;
+        }
+        uint16_t zmax[L::kFields][2];
+        std::memcpy(zmax, zmax_, sizeof zmax);
+        const uint16_t* prev = u_[n_ - 1];
+        const uint16_t* prev2 = n_ >= 2 ? u_[n_ - 2] : prev;
+        for (std::size_t i = 0; i < L::kFields; ++i) {
+            if (i == L::kTimeField) {
+                const int64_t r = static_cast<int32_t>(t - t_[n_ - 1] - uint32_t(decimation_) * L::kTimeStep);
+                if (r < -32768 || r > 32767) return false;
+                const uint16_t z = static_cast<uint16_t>(batch::zigzag(static_cast<int32_t>(r)));
+                if (z > zmax[i][0]) zmax[i][0] = zmax[i][1] = z;
+                continue;
+            }
+            const uint16_t z0 = residual_z(i, u[i], prev[i]);
+            const uint16_t z1 = residual_z(i, u[i], static_cast<uint16_t>(2u * prev[i] - prev2[i]));
+            if (z0 > zmax[i][0]) zmax[i][0] = z0;
+            if (z1 > zmax[i][1]) zmax[i][1] = z1;
+        }
+        if (size_for(n_ + 1, zmax) + kFrameOverhead > budget_) return false;
+        std::memcpy(u_[n_], u, sizeof u);
+        t_[n_] = t;
+        std::memcpy(zmax_, zmax, sizeof zmax);
+        ++n_;
+        if (saturated != nullptr) *saturated = sat;
+        return true;
+    }
+
+    std::size_t count() const { return n_; }
+    bool empty() const { return n_ == 0; }
+    uint32_t first_index() const { return first_index_; }
+    uint8_t decimation() const { return decimation_; }
+    // Frame bytes finish() writes now (0 if empty).
+    std::size_t frame_size() const { return n_ == 0 ? 0 : size_for(n_, zmax_) + kFrameOverhead; }
+
+    // Writes the batch as one frame with sequence number seq into out[0..cap) and empties the
+    // encoder. Returns the frame length; 0 if empty or cap is too small (then nothing changes).
+    std::size_t finish(uint8_t seq, uint8_t* out, std::size_t cap) {
+        const std::size_t frame = frame_size();
+        if (frame == 0 || cap < frame) return 0;
+        const std::size_t len = frame - kFrameOverhead;
+        uint8_t* p = out + kHeaderSize;
+        std::memset(p, 0, len);
+        detail::put_u32(p + L::kFirstIndexOffset, first_index_);
+        detail::put_u32(p + L::kTFirstOffset, t_[0]);
+        p[L::kCountOffset] = static_cast<uint8_t>(n_);
+        p[L::kDecimationOffset] = decimation_;
+        uint8_t pred[L::kFields];
+        uint8_t width[L::kFields];
+        choose(zmax_, pred, width);
+        batch::BitWriter d(p + L::kHeaderSize);
+        for (std::size_t i = 0; i < L::kFields; ++i) {
+            if (i != L::kTimeField) d.put(pred[i], 1);
+            d.put(batch::width_code(width[i]), batch::kWidthCodeBits);
+        }
+        uint8_t* first = p + L::kHeaderSize + L::kDescriptorSize;
+        const std::size_t t_off = L::kOffset[L::kTimeField], t_len = L::kBits[L::kTimeField] / 8;
+        std::memcpy(first, first_, t_off);
+        std::memcpy(first + t_off, first_ + t_off + t_len, L::kSamplePayloadSize - t_off - t_len);
+        batch::BitWriter r(first + L::kFirstSize);
+        for (std::size_t s = 1; s < n_; ++s) {
+            const uint16_t* prev = u_[s - 1];
+            const uint16_t* prev2 = s >= 2 ? u_[s - 2] : prev;
+            for (std::size_t i = 0; i < L::kFields; ++i) {
+                uint32_t z;
+                if (i == L::kTimeField) {
+                    z = batch::zigzag(static_cast<int32_t>(t_[s] - t_[s - 1] - uint32_t(decimation_) * L::kTimeStep));
+                } else {
+                    const uint16_t pr = pred[i] ? static_cast<uint16_t>(2u * prev[i] - prev2[i]) : prev[i];
+                    z = residual_z(i, u_[s][i], pr);
+                }
+                r.put(z, width[i]);
+            }
+        }
+        const std::size_t n = seal_frame(L::Header::kId, seq, len, out);
+        clear();
+        return n;
+    }
+
+    void clear() {
+        n_ = 0;
+        std::memset(zmax_, 0, sizeof zmax_);
+    }
+
+private:
+    // zigzag residual of value against prediction, in field i's modular arithmetic
+    static uint16_t residual_z(std::size_t i, uint16_t value, uint16_t prediction) {
+        int32_t r;
+        if (L::kBits[i] == 8) {
+            r = static_cast<int8_t>(static_cast<uint8_t>(value - prediction));
+        } else {
+            r = static_cast<int16_t>(static_cast<uint16_t>(value - prediction));
+        }
+        return static_cast<uint16_t>(batch::zigzag(r));
+    }
+
+    // Predictor (linear only where strictly narrower; never for the time field) and width.
+    static void choose(const uint16_t (&zmax)[L::kFields][2], uint8_t* pred, uint8_t* width) {
+        for (std::size_t i = 0; i < L::kFields; ++i) {
+            const unsigned w0 = batch::coded_width(zmax[i][0]);
+            const unsigned w1 = batch::coded_width(zmax[i][1]);
+            const bool linear = i != L::kTimeField && w1 < w0;
+            pred[i] = linear ? 1 : 0;
+            width[i] = static_cast<uint8_t>(linear ? w1 : w0);
+        }
+    }
+
+    static std::size_t size_for(std::size_t count, const uint16_t (&zmax)[L::kFields][2]) {
+        uint8_t pred[L::kFields];
+        uint8_t width[L::kFields];
+        choose(zmax, pred, width);
+        unsigned total = 0;
+        for (std::size_t i = 0; i < L::kFields; ++i) total += width[i];
+        return batch::payload_size<L>(count, total);
+    }
+
+    uint16_t u_[L::kMaxSamples][L::kFields] = {};  // wire values (time field: see t_)
+    uint32_t t_[L::kMaxSamples] = {};              // wide board time, time-field units
+    uint8_t first_[L::kSamplePayloadSize] = {};    // the first sample's payload
+    uint16_t zmax_[L::kFields][2] = {};            // largest zigzag residual per predictor
+    uint32_t first_index_ = 0;
+    uint8_t decimation_ = 1;
+    std::size_t n_ = 0;
+    std::size_t budget_ = kMaxFrameSize;
+};
+
+// Decodes a batch payload: calls f(index, wide_time, sample) for each sample in order (index
+// first_index + i k modulo 2^32, wide_time in time-field units modulo 2^32, sample the decoded
+// sample message). False (f never called) if len is not the length the payload implies.
+template <class L, class F>
+bool decode_batch(const uint8_t* payload, std::size_t len, F&& f) {
+    if (len > L::Header::kMaxPayloadSize || batch::implied_payload_size<L>(payload, len) != len) return false;
+    const std::size_t n = payload[L::kCountOffset];
+    const uint32_t k = payload[L::kDecimationOffset];
+    const uint32_t first_index = detail::get_u32(payload + L::kFirstIndexOffset);
+    const batch::Descriptor<L> d = batch::read_descriptor<L>(payload);
+    const uint8_t* first = payload + L::kHeaderSize + L::kDescriptorSize;
+    const std::size_t t_off = L::kOffset[L::kTimeField], t_len = L::kBits[L::kTimeField] / 8;
+    uint16_t prev[L::kFields] = {}, prev2[L::kFields] = {}, cur[L::kFields] = {};
+    uint8_t p[L::kSamplePayloadSize] = {};
+    std::memcpy(p, first, t_off);
+    std::memcpy(p + t_off + t_len, first + t_off, L::kSamplePayloadSize - t_off - t_len);
+    uint32_t t = detail::get_u32(payload + L::kTFirstOffset);
+    batch::BitReader r(first + L::kFirstSize, len - L::kHeaderSize - L::kDescriptorSize - L::kFirstSize);
+    for (std::size_t s = 0; s < n; ++s) {
+        if (s == 0) {
+            for (std::size_t i = 0; i < L::kFields; ++i) {
+                cur[i] = L::kBits[i] == 8 ? p[L::kOffset[i]] : detail::get_u16(p + L::kOffset[i]);
+            }
+        } else {
+            for (std::size_t i = 0; i < L::kFields; ++i) {
+                const int32_t res = batch::unzigzag(r.get(d.width[i]));
+                if (i == L::kTimeField) {
+                    t = static_cast<uint32_t>(t + k * L::kTimeStep + static_cast<uint32_t>(res));
+                    continue;
+                }
+                const uint16_t pr = (d.predictor[i] && s >= 2) ? static_cast<uint16_t>(2u * prev[i] - prev2[i])
+                                                                : prev[i];
+                uint16_t v = static_cast<uint16_t>(pr + static_cast<uint16_t>(res));
+                if (L::kBits[i] == 8) v = static_cast<uint8_t>(v);
+                cur[i] = v;
+            }
+        }
+        cur[L::kTimeField] = static_cast<uint16_t>(t);
+        for (std::size_t i = 0; i < L::kFields; ++i) {
+            if (L::kBits[i] == 8) {
+                p[L::kOffset[i]] = static_cast<uint8_t>(cur[i]);
+            } else {
+                detail::put_u16(p + L::kOffset[i], cur[i]);
+            }
+        }
+        typename L::Sample sample;
+        decode(p, L::kSamplePayloadSize, &sample);
+        f(first_index + uint32_t(s) * k, t, sample);
+        std::memcpy(prev2, s >= 1 ? prev : cur, sizeof prev2);
+        std::memcpy(prev, cur, sizeof prev);
+    }
+    return true;
+}
+
+using TelemetryBatchEncoder = BatchEncoder<TelemetryBatchLayout>;
+
+}  // namespace proto
+}  // namespace rfv

@@ -1,0 +1,117 @@
+// RFV protocol runtime (hand-written, static): the field packing the generated rfv_protocol.hpp
+// uses. Little-endian byte access, the quantisation rule, and the bit packing and size rule
+// of batch messages. C++17, no heap, no exceptions, no hardware headers.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace rfv {
+namespace proto {
+namespace batch {
+
+// Width codes of the batch descriptor: 0..14 bits as themselves, 15 for 16 bits.
+constexpr unsigned kWidthCodeBits = 4;
+constexpr unsigned kWideCode = 15;
+
+constexpr unsigned code_width(unsigned code) { return code <= 14 ? code : 16; }
+constexpr unsigned width_code(unsigned width) { return width <= 14 ? width : kWideCode; }
+
+// Bits needed for z, as a coded width (15 rounds up to 16).
+constexpr unsigned coded_width(uint32_t z) {
+    unsigned w = 0;
+    while (z != 0) {
+        ++w;
+        z >>= 1;
+    }
+    return w <= 14 ? w : 16;
+}
+
+// Zigzag coding of a residual r in [-32768, 32767]: 0, -1, 1, -2, ... -> 0, 1, 2, 3, ...
+constexpr uint32_t zigzag(int32_t r) {
+    return r >= 0 ? static_cast<uint32_t>(r) << 1 : (static_cast<uint32_t>(-(r + 1)) << 1) | 1u;
+}
+constexpr int32_t unzigzag(uint32_t z) {
+    return (z & 1u) ? -static_cast<int32_t>(z >> 1) - 1 : static_cast<int32_t>(z >> 1);
+}
+
+// LSB-first bit writer into a zeroed buffer.
+class BitWriter {
+public:
+    explicit BitWriter(uint8_t* out) : out_(out) {}
+    void put(uint32_t value, unsigned width) {
+        for (unsigned b = 0; b < width; ++b, ++pos_) {
+            if ((value >> b) & 1u) out_[pos_ >> 3] = static_cast<uint8_t>(out_[pos_ >> 3] | (1u << (pos_ & 7u)));
+        }
+    }
+    std::size_t bits() const { return pos_; }
+    std::size_t bytes() const { return (pos_ + 7) / 8; }
+
+private:
+    uint8_t* out_;
+    std::size_t pos_ = 0;
+};
+
+// LSB-first bit reader over in[0..len); reads past the end give zero bits (sizes are
+// checked before any read).
+class BitReader {
+public:
+    BitReader(const uint8_t* in, std::size_t len) : in_(in), len_(len) {}
+    uint32_t get(unsigned width) {
+        uint32_t v = 0;
+        for (unsigned b = 0; b < width; ++b, ++pos_) {
+            const std::size_t i = pos_ >> 3;
+            if (i < len_ && ((in_[i] >> (pos_ & 7u)) & 1u)) v |= 1u << b;
+        }
+        return v;
+    }
+
+private:
+    const uint8_t* in_;
+    std::size_t len_;
+    std::size_t pos_ = 0;
+};
+
+// The descriptor of a batch: per sample field its predictor (0 previous, 1 linear) and width.
+template <class L>
+struct Descriptor {
+    uint8_t predictor[L::kFields] = {};
+    uint8_t width[L::kFields] = {};
+    unsigned total_width() const {
+        unsigned s = 0;
+        for (std::size_t i = 0; i < L::kFields; ++i) s += width[i];
+        return s;
+    }
+};
+
+template <class L>
+Descriptor<L> read_descriptor(const uint8_t* payload) {
+    Descriptor<L> d;
+    BitReader r(payload + L::kHeaderSize, L::kDescriptorSize);
+    for (std::size_t i = 0; i < L::kFields; ++i) {
+        if (i != L::kTimeField) d.predictor[i] = static_cast<uint8_t>(r.get(1));
+        d.width[i] = static_cast<uint8_t>(code_width(r.get(kWidthCodeBits)));
+    }
+    return d;
+}
+
+// Payload size of a batch of `count` samples whose residual widths sum to `total_width` bits.
+template <class L>
+constexpr std::size_t payload_size(std::size_t count, unsigned total_width) {
+    return L::kHeaderSize + L::kDescriptorSize + L::kFirstSize + ((count - 1) * total_width + 7) / 8;
+}
+
+// The payload length that the header and descriptor at payload[0..len) imply; 0 if they are
+// invalid (count or decimation 0) or len is too short to hold them.
+template <class L>
+std::size_t implied_payload_size(const uint8_t* payload, std::size_t len) {
+    if (len < L::kHeaderSize + L::kDescriptorSize) return 0;
+    const uint8_t count = payload[L::kCountOffset];
+    const uint8_t decimation = payload[L::kDecimationOffset];
+    if (count == 0 || decimation == 0) return 0;
+    return payload_size<L>(count, read_descriptor<L>(payload).total_width());
+}
+
+}  // namespace batch
+}  // namespace proto
+}  // namespace rfv
