@@ -56,7 +56,7 @@ static const float kDefaultMount[9] = {0, 1, 0, 1, 0, 0, 0, 0, -1};
 // Sensor yawed 90 degrees on the body: x_S along the axle x_B, y_S = -y_B, z_S = -z_B.
 static const float kYawedMount[9] = {1, 0, 0, 0, -1, 0, 0, 0, -1};
 
-TEST_CASE("VN-100 attitude with the default mounting (frames.md)") {
+TEST_CASE("VN-100 attitude with the default mounting (docs/conventions.md)") {
     const Mat3 m = from_row_major(kDefaultMount);
     const float zero[3] = {0, 0, 0};
     SECTION("yaw 0: sensor x (= y_B, forward) points North = y_I: sigma = 0") {

@@ -63,7 +63,7 @@ def test_binary_packets_rate_layout_and_attitude():
     assert all(vn_crc(b[1:]) == 0 for b in pkts)
     d = parse_binary_packet(pkts[0])
     assert d["time_startup"] == pytest.approx(0.0103, abs=1e-9)
-    # forward direction of frames.md: C_IB = M C_NS T, omega^B = M omega^S
+    # forward direction of docs/conventions.md: C_IB = M C_NS T, omega^B = M omega^S
     yaw, pitch, roll = d["ypr"]
     C_NS = frames.cx(roll) @ frames.cy(pitch) @ frames.cz(yaw)
     C_IB = M @ C_NS @ frames.T_ENU_FROM_NED

@@ -13,7 +13,7 @@ from rfv.sil.sensors.vn100 import Vn100Sim, binary_packet, parse_binary_packet, 
 def test_binary_packet_layout_and_values():
     pkt = binary_packet(1_500_000_000, (30.0, -5.0, 1.0), (0.1, 0.2, -0.5))
     assert len(pkt) == 38 and pkt[:4] == bytes([0xFA, 0x01, 0x29, 0x00])
-    assert vn_crc(pkt[1:]) == 0  # CRC over group..crc is 0 (frames.md)
+    assert vn_crc(pkt[1:]) == 0  # CRC over group..crc is 0 (docs/conventions.md, Hardware)
     d = parse_binary_packet(pkt)
     assert d["time_startup"] == pytest.approx(1.5)
     assert np.degrees(d["ypr"]) == pytest.approx([30.0, -5.0, 1.0], abs=1e-5)

@@ -1,4 +1,4 @@
-"""Parameter loading and validation (conventions "Parameters (file schema)")."""
+"""Parameter loading and validation (docs/conventions.md, "Parameters")."""
 
 import re
 

@@ -1,7 +1,7 @@
 """A small closed-loop board for the emulation tests: records tick files of the host core.
 
 It plays the VN-100 (binary packets of the configured output at 800 Hz, per
-/work/prompts/frames.md and rfv.sil.sensors.vn100, whose Vn100Sim answers the core's register writes), two
+docs/conventions.md and rfv.sil.sensors.vn100, whose Vn100Sim answers the core's register writes), two
 quadrature encoders with edge captures, a host sending commands, and a board CPU reporting a
 (made-up, deterministic) busy time per tick. The host core (FirmwareCore) is wrapped in
 RecordingCore, so the file holds exactly the calls made. Scenarios cover the faults of issue 7:

@@ -1,5 +1,5 @@
 """Symbolic derivation of the RFV rolling equations of motion with sympy, step by step as the paper
-does it (Secs. 2.2-2.6, 5.1), under the conventions of ../shared/spec/conventions.md.
+does it (Secs. 2.2-2.6, 5.1), under the conventions of docs/conventions.md.
 
 Run ``python -m rfv.model.derivation`` to print the results. :func:`derive` returns a
 :class:`Derivation` with every intermediate object; it is computed once per process (~10 s).

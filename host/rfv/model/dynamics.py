@@ -2,7 +2,7 @@
 module of the model. ``derivation.py`` re-derives every expression here symbolically and the tests
 hold the two against each other.
 
-Conventions (../shared/spec/conventions.md): I is z-up; F is yawed by sigma about z_I; B is F
+Conventions (docs/conventions.md): I is z-up; F is yawed by sigma about z_I; B is F
 pitched by alpha about x_F (x_B = x_F = wheel axle, y_F forward, z_B thrust axis). Wheel p
 (p = 1 at +L x_B, p = 2 at -L x_B) turns by theta_p about +x_B relative to B. G is at h z_B.
 

@@ -1,4 +1,4 @@
-"""Model parameter sets: loading and validation (conventions "Parameters (file schema)").
+"""Model parameter sets: loading and validation (docs/conventions.md, "Parameters").
 
 A parameter set is a TOML table with exactly the keys of :data:`KEYS`, SI units. The built-in
 sets ``set1`` and ``set2`` live next to this module in ``params/`` and carry a one-line source

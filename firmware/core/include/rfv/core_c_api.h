@@ -28,7 +28,7 @@
  * and in between, as often as convenient: feed_*(), poll(now_us), take_*().
  *
  * Units are SI (m, s, rad, rad/s) unless a name says otherwise (_us, _ns, _ms: micro/nano/milli
- * seconds). Frames and signs: ../shared/spec/conventions.md and the attitude/sensor contract
+ * seconds). Frames and signs: docs/conventions.md and the attitude/sensor contract
  * (VN-100 yaw/pitch/roll of its axes S relative to NED; r^B = M r^S; T = ENU<-NED).
  */
 #ifndef RFV_CORE_C_API_H

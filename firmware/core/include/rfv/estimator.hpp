@@ -1,5 +1,5 @@
 // Attitude and rate estimator: VN-100 sample -> sigma, gamma, alpha, omega_IB^B (attitude contract,
-// prompts/frames.md and conventions.md), then the paper's Sec. 4 equations:
+// docs/conventions.md "Sensors"), then the paper's Sec. 4 equations:
 //   Eq. 58  sigma_dot, alpha_dot (and gamma_dot) from omega_IB^B with the ground angle gamma
 //   Eq. 61  yF_dot = -R (omega_x + (theta1_dot + theta2_dot) / 2)          (independent of gamma)
 //   Eq. 62  sigma_dot_odom = -R (theta1_dot - theta2_dot) / (2 L cos gamma)

@@ -1,6 +1,6 @@
 """Simulated US Digital E3 quadrature encoders on 32-bit timers (TIM2/TIM5), with edge capture.
 
-Counting (frames.md, conventions): the firmware computes theta_p = dir_p * count_p * 2 pi /
+Counting (docs/conventions.md, Sensors): the firmware computes theta_p = dir_p * count_p * 2 pi /
 (4 CPR). The simulated counter therefore holds ``count_p = floor(dir_p * theta_p * 4 CPR / 2 pi)
 + offset_p`` (x4 decoding: one count per quadrature edge, floor = the counter changes exactly when
 the shaft crosses an edge position), reduced modulo 2^32 as the hardware register is. ``theta_p``

@@ -1,4 +1,4 @@
-"""Frame changes for the simulated sensors (simulator side of /work/prompts/frames.md).
+"""Frame changes for the simulated sensors (simulator side of the attitude contract in docs/conventions.md).
 
 This is the simulator's own, independent implementation of the attitude contract; the HIL
 tests prove that it and the firmware (which does the forward direction) agree.

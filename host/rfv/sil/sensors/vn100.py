@@ -1,4 +1,4 @@
-"""Simulated VectorNav VN-100 on its serial port 1 (paper Sec. 4; contract /work/prompts/frames.md).
+"""Simulated VectorNav VN-100 on its serial port 1 (paper Sec. 4; attitude contract in docs/conventions.md).
 
 What the firmware sees, byte for byte:
 
@@ -20,7 +20,7 @@ What the firmware sees, byte for byte:
   outputs off. (The factory default is VNYMR; only VNYPR is simulated, which is as good a test
   of the firmware skipping ASCII lines. Documented simplification.)
 
-Attitude from the truth (frames.md, inverse direction): C_NS = M^T C_IB T, yaw/pitch/roll the
+Attitude from the truth (docs/conventions.md, inverse direction): C_NS = M^T C_IB T, yaw/pitch/roll the
 3-2-1 angles of C_NS, omega^S = M^T omega_IB^B (:mod:`rfv.sil.sensors.frames`).
 
 Noise (seeded ``numpy.random.Generator``), VN-100 datasheet levels (rugged/SMD, firmware 2.x):
@@ -87,7 +87,7 @@ def ascii_message(body: str) -> bytes:
     return b"$" + b + b"*%02X\r\n" % nmea_checksum(b)
 
 
-FIRMWARE_FIELDS = 0x0029  # TimeStartup | YawPitchRoll | AngularRate: the firmware's output (frames.md)
+FIRMWARE_FIELDS = 0x0029  # TimeStartup | YawPitchRoll | AngularRate: the firmware's output (docs/firmware.md)
 _FIRMWARE_PAYLOAD = struct.Struct("<BBHQ3f3f")  # sync, group, field mask, the three fields
 
 
