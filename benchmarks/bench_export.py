@@ -1,7 +1,7 @@
 """Time to export a one-hour capture (1.8 million telemetry samples) to .csv, .npz and .mat.
 
 Run: python3 -m pytest benchmarks/bench_export.py -m slow -s
-Target (issue 5): at most 10 s per format. Printed against two baselines measured in the same
+Target: at most 10 s per format. Printed against two baselines measured in the same
 run: reading the capture file's bytes (the I/O floor) and numpy.save of the decoded table
 (the fastest possible write of the same numbers).
 

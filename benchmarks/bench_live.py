@@ -1,7 +1,7 @@
 """CPU use of `rfv live` ingesting 500 frames/s while redrawing at 30 Hz.
 
 Run: python3 -m pytest benchmarks/bench_live.py -m slow -s
-Target (issue 5): at most 15 % of one core. The same `rfv live` process (offscreen Qt, its
+Target: at most 15 % of one core. The same `rfv live` process (offscreen Qt, its
 default window size rfv.live.window.DEFAULT_SIZE = 1280 x 800 px, 10 s rolling window: 5000
 points per curve once full) is measured idle (no bytes, the 30 Hz timer
 running) and then while a pty delivers 500 telemetry frames/s in 20 ms bursts; CPU = process

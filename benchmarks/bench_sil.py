@@ -1,5 +1,5 @@
-"""Speed of the simulated board: the lockstep real-time factor (simulated s per wall s; issue 6
-asks for >= 50x) against the real-time mode measured in the same run (whose factor is 1 when it
+"""Speed of the simulated board: the lockstep real-time factor (simulated s per wall s; the
+requirement is >= 50x) against the real-time mode measured in the same run (whose factor is 1 when it
 holds its 2 ms period), plus the real-time jitter.
 
 Measured in the same run: real time (3 s, the baseline), lockstep in process (the block path:

@@ -126,7 +126,7 @@ TEST_CASE("reversal across an edge: the same transition in both directions is on
     // Constant deceleration a = -5000 counts/s^2 from +100 counts/s: the wheel turns at
     // t = 0.12 s, 0.3 counts past the transition at 10, so it crosses 10 up (count 10), turns,
     // and crosses it down (count 9) 15.5 ms later: both edges are position 10. Read as counts
-    // they would be a step of -1 over 15.5 ms (the old spike).
+    // they would be a step of -1 over 15.5 ms (a spike).
     const double a = -5000.0, v0 = 100.0, t0 = 0.1;  // turn at t0 + 0.02 s
     const double p_turn = 10.3;
     auto vel = [&](double t) { return v0 + a * (t - t0); };

@@ -175,7 +175,7 @@ def test_contact_flag_follows_liftoff_and_touchdown():
     before = contact[(t > 0.1) & (t < t_off)]
     assert before.all()  # rolling (and yawing) on the ground: in contact
     lost = t[(t >= t_off) & ~contact]
-    # measured 14 ms (issue 6: within 20 ms)
+    # measured 14 ms (required: within 20 ms)
     assert lost.size and 0.008 <= lost[0] - t_off <= 0.016, (t_off, lost[:3])
     assert not contact[(t > t_off + 0.03) & (t < t_on)].any()
     back = t[(t >= t_on) & contact]

@@ -1,7 +1,7 @@
 """Radio UART budget of the firmware's default output at 500 Hz, measured through the C ABI:
 10 s of ticks (telemetry every period, Status every second) with the default configuration,
 in XBee API mode (0x10 transmit requests) and in transparent mode. 230400 baud 8N1 carries
-23040 bytes/s; the protocol's budget is <= 70 % for the plain stream (issue 2) and we require
+23040 bytes/s; the protocol's budget is <= 70 % for the plain stream and we require
 <= 90 % in API mode (room for the host's commands being acknowledged, UART gaps)."""
 
 import pytest

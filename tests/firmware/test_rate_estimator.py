@@ -1,4 +1,4 @@
-"""The wheel-rate estimator beats the plain 2 ms count difference on yF_dot (issue 4 target:
+"""The wheel-rate estimator beats the plain 2 ms count difference on yF_dot (target:
 RMS error <= 1/4 of the plain difference, added lag <= 6 ms), at the same encoder resolution,
 with the NUCLEO's capture of every count change."""
 
@@ -37,11 +37,8 @@ def test_capturing_only_a_rising_edges_is_worse_at_low_speed():
 def test_slow_reversals_give_no_spike(amplitude, freq, reversals):
     """Wheels rocking back and forth as in the yaw-kick scenario (its pitch oscillation: 450-900
     counts peak to peak at ~0.6 Hz on the simulated board; smaller rocking turns within one count,
-    up to ~100 ms without an edge). Before edge positions were corrected for the direction (the
-    same transition is count c moving up, c - 1 moving down) and the rate was extrapolated through
-    zero between edges, the peak errors within 50 ms of a reversal were 12.4 / 8.8 / 4.5 mm/s on
-    yF_dot and 0.076 / 0.030 / 0.037 rad/s on sigma_dot_odom for these signals (now 0.1 / 0.4 /
-    1.8 mm/s and 0.0005 / 0.002 / 0.010 rad/s; docs/firmware.md)."""
+    up to ~100 ms without an edge). The peak errors within 50 ms of a reversal are bounded on
+    yF_dot and sigma_dot_odom (measured figures: docs/firmware.md, Wheel-rate estimator)."""
     c = compare(duration=2.0, yF_terms=rocking_terms(amplitude, freq), sigma_terms=((0.05, 0.7, 0.3),))
     assert c.reversals >= reversals, c
     assert c.peak_reversal <= 0.003, c           # [m/s] yF_dot (Eq. 61)

@@ -1,10 +1,10 @@
-"""The simulated board's scenarios (hil/) with the faults of issue 7, recorded to tick files."""
+"""The simulated board's scenarios (rfv.sil) with injected faults, recorded to tick files."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-# Simulated-board (hil/) scenarios recorded to tick files, with the faults of issue 7.
+# Simulated-board scenarios recorded to tick files, each with a fault.
 SIM_CASES = {
     "straight-roll+crc": ("straight-roll", {"vn_faults": {"crc_error_windows": [(0.3, 0.8)],
                                                           "crc_error_probability": 0.3}}),

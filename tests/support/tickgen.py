@@ -4,7 +4,7 @@ It plays the VN-100 (binary packets of the configured output at 800 Hz, per
 docs/conventions.md and rfv.sil.sensors.vn100, whose Vn100Sim answers the core's register writes), two
 quadrature encoders with edge captures, a host sending commands, and a board CPU reporting a
 (made-up, deterministic) busy time per tick. The host core (FirmwareCore) is wrapped in
-RecordingCore, so the file holds exactly the calls made. Scenarios cover the faults of issue 7:
+RecordingCore, so the file holds exactly the calls made. Scenarios cover the faults:
 VN-100 CRC errors, a silent VN-100, encoder glitches, plus commands and a non-default mounting.
 
 Independent of the simulated board (host/rfv/sil/board.py; only its sensor models are used): it exists so the host-vs-ARM comparison does not

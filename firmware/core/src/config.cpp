@@ -19,8 +19,8 @@ Config default_config() {
     c.radio_baud = 230400;
     c.ins_rate_div = 1;
     c.xbee_mode = 0;
-    // 2 x 32 B fits the XBee's 84-byte unfragmented payload (NP); 82-byte requests at 250 Hz use
-    // 89.2 % of 230400 baud with Status (1 per request: 108 %; tests/firmware/test_radio_budget.py)
+    // 2 x 32 B fits the XBee's 84-byte unfragmented payload (NP); one frame per request would
+    // overflow 230400 baud (docs/protocol.md "Link budget"; tests/firmware/test_radio_budget.py)
     c.xbee_samples_per_frame = 2;
     c.xbee_dest_addr = 0;          // the coordinator
     // Wheel contact (contact.hpp, docs/firmware.md "Wheel contact"): contact is declared after
@@ -28,14 +28,13 @@ Config default_config() {
     // ticks above threshold + hysteresis = 0.18 rad/s. Chosen from the simulated board at its
     // default sensor noise (tests/firmware/test_contact_defaults.py):
     //  * rolling (yaw-kick, straight-roll, gyroscopic, all seeds tried) the difference stays
-    //    below 0.14 rad/s (its peak, 3 ticks at 0.10..0.14, is the edge-timing estimator at a
-    //    wheel reversal, not noise; noise alone is below 0.01), so 0.18 leaves 0.04 rad/s margin;
+    //    below 0.05 rad/s (the test's bound; measured peaks in docs/firmware.md), so 0.18 leaves
+    //    a margin of more than 0.13 rad/s;
     //  * after lift-off the difference grows with the airborne yaw acceleration (~23 rad/s^2 in
     //    the lift-off scenario): 0.18 is crossed ~12 ms after lift-off and 2 ticks of debounce
-    //    (4 ms) clear the flag ~14 ms after it, within the 20 ms of issue 6 with 6 ms margin;
+    //    (4 ms) clear the flag ~14 ms after it, within the required 20 ms with 6 ms margin;
     //  * after touch-down the difference falls below 0.01 rad/s within ~6 ms: 0.08 (2 ticks)
     //    sets the flag again ~8 ms after touch-down.
-    // The old 10-tick (20 ms) debounce alone used the whole 20 ms.
     c.contact_threshold = 0.08f;   // rad/s
     c.contact_hysteresis = 0.10f;  // rad/s (release at 0.18 rad/s)
     c.max_wheel_rate = 300.f;      // rad/s: 3 m/s over a 0.127 m wheel is 24 rad/s; 300 is impossible

@@ -1,7 +1,7 @@
 """ARM build of the NUCLEO-F767ZI firmware with CMake and Debian's arm-none-eabi toolchain, its
 size report against the budgets, and the worst-case stack from -fstack-usage/-fcallgraph-info.
 
-Budgets (issue 4): flash <= 64 KiB, static RAM <= 32 KiB. Flash is the extent of the image loaded
+Budgets: flash <= 64 KiB, static RAM <= 32 KiB. Flash is the extent of the image loaded
 into flash (.isr_vector, .text, .ARM.exidx, .init_array, the .data initialisers and the alignment
 gaps between them, i.e. the size of the .bin); static RAM is .data + .bss (the stack is separate,
 see stack_report()).

@@ -1,5 +1,5 @@
 /*
- * C ABI of the RFV firmware core (owner: firmware, engineer 3).
+ * C ABI of the RFV firmware core.
  *
  * The same portable C++ core runs on the NUCLEO-F767ZI (firmware/boards/nucleo_f767zi), on the
  * emulated Cortex-M7 (firmware/boards/mps2_an500) and on the host as build/host/librfv_core.so
