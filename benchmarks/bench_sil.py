@@ -20,13 +20,11 @@ import time
 import pytest
 
 from rfv.sil import runner, scenarios
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.board import SimBoard
 
 
 def _board(**kw):
-    sc = scenarios.get("yaw-kick")
-    p = scenarios.params_for(sc, None)
-    return SimBoard(BoardConfig(params=p, s0=sc.s0(), seed=1, scenario="yaw-kick", **kw))
+    return SimBoard(scenarios.get("yaw-kick").board_config(seed=1, **kw))
 
 
 def _factors(duration=4.0, repeats=3, tick_by_tick=False, **kw):

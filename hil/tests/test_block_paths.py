@@ -49,12 +49,10 @@ def test_encoder_plan_equals_tick_by_tick_sample(substeps, with_rates):
 
 def _fault_cfg(**kw):
     from rfv.sil import scenarios
-    from rfv.sil.board import BoardConfig
     from rfv.sil.radio import LinkFaults
     from rfv.sil.sensors.vn100 import Vn100Faults
-    sc = scenarios.get("lift-off")
-    p = scenarios.params_for(sc, None)
-    return BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), seed=8,
+    return scenarios.get("lift-off").board_config(
+                       seed=8,
                        vn_faults=Vn100Faults(crc_error_windows=[(0.5, 0.55)], crc_error_probability=0.01,
                                              silent_windows=[(0.8, 0.9)]),
                        link_faults=LinkFaults(loss_windows=[(0.3, 0.32)], byte_loss_probability=0.002,

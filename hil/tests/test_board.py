@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rfv.sil import scenarios
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.board import SimBoard
 from rfv.sil.plant import Plant, TRUTH_COLUMNS
 from rfv.model.simulate import simulate
 
@@ -16,9 +16,7 @@ RFV = [sys.executable, "-c", "import sys; from rfv.cli import main; sys.exit(mai
 
 
 def _board(name="yaw-kick", **kw):
-    sc = scenarios.get(name)
-    p = scenarios.params_for(sc, None)
-    return SimBoard(BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), **kw))
+    return SimBoard(scenarios.get(name).board_config(**kw))
 
 
 def test_lockstep_is_deterministic_for_a_seed():

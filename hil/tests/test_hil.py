@@ -29,7 +29,6 @@ import numpy as np
 import pytest
 
 from rfv.sil import scenarios
-from rfv.sil.board import BoardConfig
 from hiltools import run_over_pty, wrap
 from rfv.sil.plant import TRUTH_COLUMNS as C
 from rfv.sil.radio import LinkFaults
@@ -49,9 +48,7 @@ COUNT = 2 * math.pi / 4096
 
 
 def _cfg(name, **kw):
-    sc = scenarios.get(name)
-    p = scenarios.params_for(sc, kw.pop("params", None))
-    return BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), **kw)
+    return scenarios.get(name).board_config(kw.pop("params", None), **kw)
 
 
 def _aligned(run, fresh_only=True):

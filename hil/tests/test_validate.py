@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from rfv.sil import scenarios
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.board import SimBoard
 from rfv.sil.sensors.vn100 import Vn100Noise
 from rfv.validate.compare import compare
 
@@ -18,9 +18,7 @@ GYRO = Vn100Noise().gyro_sigma()  # 1.22e-3 rad/s, 1 sigma
 
 @pytest.fixture(scope="module")
 def kick_capture(tmp_path_factory):
-    sc = scenarios.get("yaw-kick")
-    p = scenarios.params_for(sc, None)
-    b = SimBoard(BoardConfig(params=p, s0=sc.s0(), seed=21))
+    b = SimBoard(scenarios.get("yaw-kick").board_config(seed=21))
     data = b.run(5.0)
     b.close()
     path = tmp_path_factory.mktemp("cap") / "kick.bin"

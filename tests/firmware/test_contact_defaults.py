@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rfv.sil import scenarios
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.board import SimBoard
 from rfv.firmware.core import default_config
 from rfv.protocol import generated as g
 from rfv.protocol.stream import StreamDecoder
@@ -16,9 +16,7 @@ CONTACT = 1 << g.BITS["TelemetryFlags"]["wheel_contact"]
 
 
 def _telemetry(name: str, duration: float, seed: int):
-    sc = scenarios.get(name)
-    p = scenarios.params_for(sc, None)
-    board = SimBoard(BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), seed=seed))
+    board = SimBoard(scenarios.get(name).board_config(seed=seed))
     try:
         data = board.run(duration)
     finally:

@@ -3,7 +3,7 @@ through RecordingCore (the board's radio UART takes at most its per-period byte 
 into a fresh host core with the identical radio and VN-100 streams."""
 
 from rfv.sil import scenarios
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.board import SimBoard
 from rfv.firmware import tickfile as tf
 from rfv.firmware.core import FirmwareCore
 from rfv.firmware.tickfile import RecordingCore
@@ -24,11 +24,8 @@ def test_bounded_take_leaves_the_rest_queued(host_library):
 
 
 def test_recording_core_replays_identically(host_library, tmp_path):
-    sc = scenarios.get("yaw-kick")
-    p = scenarios.params_for(sc, None)
     path = tmp_path / "run.tick"
-    board = SimBoard(BoardConfig(params=p, s0=sc.s0(), seed=4, xbee="api", tickfile=path,
-                                 resets=[0.5]))
+    board = SimBoard(scenarios.get("yaw-kick").board_config(seed=4, xbee="api", tickfile=path, resets=[0.5]))
     assert isinstance(board.core, RecordingCore)
     radio, ins = [], []
     take_radio, take_ins = board.core.take_radio_tx, board.core.take_ins_tx

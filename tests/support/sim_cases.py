@@ -17,17 +17,14 @@ SIM_DURATION_S = 1.5
 def record_sim(case: str, path: Path, duration: float = SIM_DURATION_S) -> Path:
     """Runs the simulated board through SIM_CASES[case], recording its core calls to `path`."""
     from rfv.sil import scenarios
-    from rfv.sil.board import BoardConfig, SimBoard
+    from rfv.sil.board import SimBoard
     from rfv.sil.sensors.vn100 import Vn100Faults
 
     name, extra = SIM_CASES[case]
     extra = dict(extra)
     if "vn_faults" in extra:
         extra["vn_faults"] = Vn100Faults(**extra["vn_faults"])
-    sc = scenarios.get(name)
-    p = scenarios.params_for(sc, None)
-    cfg = BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), firmware=dict(sc.firmware),
-                      tickfile=path, meta={"scenario": name, "case": case}, **extra)
+    cfg = scenarios.get(name).board_config(tickfile=path, meta={"case": case}, **extra)
     board = SimBoard(cfg)
     try:
         board.run(duration)

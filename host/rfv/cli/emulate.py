@@ -54,11 +54,10 @@ def record_scenario(name: str, path: Path, duration: float, fault: str = "none",
     """Runs the simulated board (rfv.sil.board.SimBoard) through scenario `name` for `duration`
     seconds with an optional fault, recording its core calls into the tick file `path`."""
     from rfv.sil import scenarios
-    from rfv.sil.board import BoardConfig, SimBoard
+    from rfv.sil.board import SimBoard
     from rfv.sil.sensors.vn100 import Vn100Faults
 
     sc = scenarios.get(name)
-    p = scenarios.params_for(sc, None)
     a, b = duration / 3, 2 * duration / 3
     extra: dict = {}
     if fault == "vn-crc":
@@ -69,9 +68,8 @@ def record_scenario(name: str, path: Path, duration: float, fault: str = "none",
         extra["glitches"] = [(1, a, 2000, False)]
     elif fault != "none":
         raise RfvError(f"unknown fault {fault!r} (one of {', '.join(FAULTS)})")
-    cfg = BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), seed=seed, xbee=xbee,
-                      firmware=dict(sc.firmware), tickfile=path,
-                      meta={"scenario": name, "fault": fault, "seed": seed, "duration": duration}, **extra)
+    cfg = sc.board_config(seed=seed, xbee=xbee, tickfile=path,
+                          meta={"fault": fault, "seed": seed, "duration": duration}, **extra)
     board = SimBoard(cfg)
     try:
         board.run(duration)

@@ -50,10 +50,8 @@ def register(subparsers) -> None:
 
 def board_config_from_args(args):
     from rfv.sil import scenarios
-    from rfv.sil.board import BoardConfig
 
     sc = scenarios.get(args.scenario)
-    p = scenarios.params_for(sc, args.params)
     ics = {}
     for _, dest, _ in IC_OPTIONS:
         v = getattr(args, dest, None)
@@ -62,10 +60,8 @@ def board_config_from_args(args):
         ics[dest] = v
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
-    cfg = BoardConfig(params=p, s0=sc.s0(**ics), body_inputs=sc.inputs_for(p), seed=args.seed,
-                      substeps=args.substeps, xbee=args.xbee, firmware=dict(sc.firmware),
-                      tickfile=args.tickfile, meta={"scenario": sc.name, "params": args.params or sc.params},
-                      scenario=sc.name, block=1 if args.realtime else 25)
+    cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
+                          tickfile=args.tickfile, block=1 if args.realtime else 25)
     duration = sc.duration if args.duration is None else args.duration
     if not math.isfinite(duration) or duration < 0:
         raise RfvError(f"--duration must be >= 0 s, got {duration}")

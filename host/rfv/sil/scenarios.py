@@ -16,6 +16,11 @@
   gyro's -- the firmware's contact test sees the lift-off -- and touch-down restores it.
 
 Each scenario's initial conditions may be overridden with the ``rfv sim`` options.
+
+:meth:`Scenario.board_config` is the one place where a scenario becomes the simulated board's
+:class:`rfv.sil.board.BoardConfig`: its parameters, initial state, body inputs (computed for the
+parameters actually used), firmware overrides and name (which the physics child process needs
+to rebuild the inputs) always go together.
 """
 
 from __future__ import annotations
@@ -25,7 +30,8 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from rfv.errors import RfvError
-from rfv.model.params import load_params
+from rfv.model.params import Params, load_params
+from rfv.sil.board import BoardConfig
 
 
 @dataclass(frozen=True)
@@ -54,6 +60,25 @@ class Scenario:
         weight = (params.mB + 2 * params.mW) * params.g
         f = self.body_inputs
         return lambda t: f(t, weight)
+
+    def board_config(self, params: str | Params | None = None, *, initial: dict | None = None,
+                     firmware: dict | None = None, meta: dict | None = None, **board) -> BoardConfig:
+        """The simulated board's configuration for a run of this scenario.
+
+        ``params``: a built-in set name or file path (``load_params``), a ``Params``, or None for the
+        scenario's own set. ``initial``: overrides of the initial conditions (``s0``'s keywords,
+        None values ignored). ``firmware``: rfv_config overrides on top of the scenario's.
+        ``meta``: tick-file metadata on top of the scenario and parameter names. Every other
+        keyword is a :class:`BoardConfig` field (seed, xbee, faults, tickfile, ...).
+        """
+        for key in ("s0", "body_inputs", "scenario"):
+            if key in board:
+                raise TypeError(f"board_config() sets {key} from the scenario; do not pass it")
+        p = params if isinstance(params, Params) else load_params(params or self.params)
+        label = params if isinstance(params, str) else (self.params if params is None else "custom")
+        return BoardConfig(params=p, s0=self.s0(**(initial or {})), body_inputs=self.inputs_for(p),
+                           firmware={**self.firmware, **(firmware or {})}, scenario=self.name,
+                           meta={"scenario": self.name, "params": label, **(meta or {})}, **board)
 
 
 def _ramp(t: float, t0: float, t1: float, v0: float, v1: float) -> float:
