@@ -192,6 +192,39 @@ TEST_CASE("ZERO_ENCODERS zeroes both wheel angles") {
     CHECK(s.commands == 1);
 }
 
+TEST_CASE("ZERO_ENCODERS at standstill: no rate spike, yF_dot stays 0") {
+    // Defect: zeroing the position at standstill (no edge window, so the estimator used the
+    // plain difference) gave one tick of -position / period: theta1_dot = -7662 rad/s and
+    // yF_dot = 487 m/s (saturated in telemetry) for 10000 counts. The estimator is rebased now.
+    Core core(default_config());
+    // 9750 counts forward (250 per tick, an edge at each tick), then 200 ms at standstill
+    rfv_edge_capture e[2] = {{0, 0}, {0, 0}};
+    for (uint64_t k = 1; k <= 140; ++k) {
+        const uint32_t c = k <= 40 ? uint32_t(250 * k) : 10000u;
+        if (k <= 40) e[0] = e[1] = rfv_edge_capture{c, uint32_t(2000000 * k)};
+        core.tick(2000 * k, c, c, e);
+    }
+    rfv_state s;
+    core.get_state(&s);
+    REQUIRE(s.theta1 == Approx(9750 * 6.283185307179586 / 4096));  // the first tick latches 250 as 0
+    REQUIRE(s.theta1_dot == 0.0);
+    proto::Command c;
+    c.code = proto::CommandCode::ZERO_ENCODERS;
+    uint8_t f[16];
+    core.feed_radio(f, proto::write_message(c, 0, f, sizeof f));
+    double worst_rate = 0, worst_v = 0;
+    for (uint64_t k = 141; k <= 145; ++k) {
+        core.tick(2000 * k, 10000, 10000, e);
+        core.get_state(&s);
+        worst_rate = std::fmax(worst_rate, std::fmax(std::fabs(s.theta1_dot), std::fabs(s.theta2_dot)));
+        worst_v = std::fmax(worst_v, std::fabs(s.yF_dot));
+    }
+    CHECK(s.theta1 == 0.0);
+    CHECK(s.theta2 == 0.0);
+    CHECK(worst_rate == 0.0);
+    CHECK(worst_v == 0.0);
+}
+
 TEST_CASE("contact flag: set after the debounce when sigma_dot matches sigma_dot_odom") {
     Config cfg = default_config();
     cfg.contact_debounce = 3;

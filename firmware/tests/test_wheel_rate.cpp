@@ -161,3 +161,39 @@ TEST_CASE("a wheel that stops within one count: no invented return, the rate dec
     CHECK(worst_error(pos, vel, 0.1, 0.4, 0.4, &truth) < 71.0);
     CHECK(worst_error(pos, vel, 0.3, 0.4, 0.4) == 0.0);  // 0 by 0.3 s: model dropped, then 40 ms
 }
+
+TEST_CASE("an edge stamped after the tick's microsecond reads as age 0, not 4.29 s") {
+    // Defect: the board stamps edges in ns from its cycle counter while the tick time is whole
+    // microseconds (now_us x 1000), so an edge in the last microsecond before the tick was
+    // stamped after now_us x 1000; its unsigned age wrapped to ~4.29 s and the rate read 0
+    // for two ticks (the contact flag, debounce 2, dropped). A negative age is 0 now.
+    // 3000 counts/s (0.6 m/s on a 0.127 m wheel with 4096 counts/rev), an edge per count, the
+    // edges 0.5 us after each tick's whole microsecond; the tick's own instant 0.9 us after it.
+    WheelRateEstimator r;
+    r.configure(2000, 40000);
+    const double rate = 3000.0;
+    double worst = 0;
+    for (int k = 1; k <= 200; ++k) {
+        const uint64_t now_us = 2000u * uint64_t(k);
+        const double t_true = double(now_us) * 1e-6 + 0.9e-6;
+        const int64_t c = int64_t(std::floor(rate * t_true - 0.0015));
+        const double t_edge = (double(c) + 0.0015) / rate;  // now_us x 1000 + 500 ns
+        const rfv_edge_capture e{uint32_t(c), uint32_t(uint64_t(std::llround(t_edge * 1e9)))};
+        const double est = r.update(now_us, c, uint32_t(c), &e);
+        if (k > 2) worst = std::fmax(worst, std::fabs(est - rate));
+    }
+    CHECK(worst < 1e-6);  // [counts/s]: every edge is moved by the same 0.5 us
+}
+
+TEST_CASE("rebase: a position reset does not enter the plain difference") {
+    // Defect: ZERO_ENCODERS set the position to 0 but the estimator's plain-difference state
+    // kept the old position, so the next plain estimate was -position / period (a one-tick
+    // spike of -7662 rad/s at standstill). rebase() moves that state with the position.
+    WheelRateEstimator r;
+    r.configure(2000, 40000);
+    r.update(2000, 10000, 10000, nullptr);
+    r.update(4000, 10000, 10000, nullptr);
+    r.rebase(0);
+    CHECK(r.update(6000, 0, 10000, nullptr) == 0.0);
+    CHECK(r.update(8000, 4, 10004, nullptr) == Approx(2000.0));
+}

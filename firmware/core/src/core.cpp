@@ -159,6 +159,8 @@ void Core::handle_frame(const proto::FrameView& f) {
             } else if (cmd.code == proto::CommandCode::ZERO_ENCODERS) {
                 enc_[0].zero();
                 enc_[1].zero();
+                rate_[0].rebase(enc_[0].counts());
+                rate_[1].rebase(enc_[1].counts());
             } else {
                 send_cfg = true;
             }

@@ -33,6 +33,8 @@
 // wheel stopped instead of turning), the slope is dropped and the rate is bounded by the mean
 // alone. Without a slope the rate is 0 after rate_window_max_us without an edge, with one after
 // kTurnWindows times that.
+// Edge times and the tick time are one clock (ns since boot mod 2^32 and us since boot); an edge
+// stamped after the tick's whole microsecond has a negative age, taken as 0.
 // Without captures (edges == nullptr) the estimator is the plain difference.
 #pragma once
 
@@ -51,6 +53,9 @@ public:
     // pair of this wheel, or nullptr. Returns the rate [counts/s] (raw sign).
     double update(uint64_t now_us, int64_t position, uint32_t raw_count, const rfv_edge_capture* edge);
     double rate() const { return rate_; }
+    // The position was set to `position` without a motion (ZERO_ENCODERS): the plain
+    // difference goes on from there instead of reading the jump as a rate.
+    void rebase(int64_t position);
 
 private:
     struct Pair {
@@ -66,8 +71,21 @@ private:
     // How far [counts] the constant-acceleration model may pass the bounds of the count the
     // wheel is in before it is dropped (it is only a model between edges).
     static constexpr double kModelSlack = 0.25;
+    // How far [ns] an edge stamp may lie after the tick time and still be that tick's edge
+    // (its age is then 0): the tick reads its time first and the captures a few microseconds
+    // later; 1 ms is far from both that and the 4.29 s wrap of a real age.
+    static constexpr uint32_t kMaxLeadNs = 1000000;
 
     double plain(uint64_t now_us, int64_t position);
+    // The three phases of update() with captures:
+    // 1. the capture pair of this tick into the history (true if it is a new edge);
+    bool record_edge(int64_t now_ns, uint32_t raw_count, const rfv_edge_capture& edge);
+    // 2. at a new edge, the rate over the window ending at it and the slope between windows;
+    void update_window();
+    // 3. the window rate extrapolated to now, bounded by the count the wheel is in [counts/s].
+    double extrapolate(int64_t now_ns, uint32_t raw_count);
+    // Edge time [ns since boot] from the tick time and the capture's ns stamp (age >= 0).
+    static int64_t edge_time_ns(int64_t now_ns, const rfv_edge_capture& edge);
 
     uint32_t period_us_ = 2000;
     uint32_t window_max_us_ = 40000;
