@@ -5,7 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # Debian packages: the C++ toolchains, the Cortex-M toolchain and newlib, Catch2 for the
-# core's unit tests, QEMU for the emulated Cortex-M7, Xvfb for a live window without a screen.
+# core's unit tests, QEMU for the emulated Cortex-M7, Xvfb for a live window without a screen,
+# clang-format for the C++ style (.clang-format).
 need=()
 command -v g++ >/dev/null || need+=(g++)
 command -v cmake >/dev/null || need+=(cmake)
@@ -15,6 +16,7 @@ command -v arm-none-eabi-gcc >/dev/null || need+=(gcc-arm-none-eabi binutils-arm
 [ -e /usr/include/catch2/catch.hpp ] || need+=(catch2)
 command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
 command -v Xvfb >/dev/null || need+=(xvfb)
+command -v clang-format >/dev/null || need+=(clang-format)
 # Shared libraries Qt (PySide6 from PyPI) loads for the offscreen and X11 platforms.
 for pkg in libegl1 libgl1 libxkbcommon0 libfontconfig1 libdbus-1-3 libglib2.0-0; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")

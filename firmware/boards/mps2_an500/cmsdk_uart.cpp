@@ -13,26 +13,26 @@ constexpr std::uint32_t kCtrlRxEnable = 1u << 1;
 }  // namespace
 
 void CmsdkUart::init(std::uint32_t bauddiv) const {
-  reg(kBaudDiv) = bauddiv < 16 ? 16 : bauddiv;
-  reg(kCtrl) = kCtrlTxEnable | kCtrlRxEnable;
+    reg(kBaudDiv) = bauddiv < 16 ? 16 : bauddiv;
+    reg(kCtrl) = kCtrlTxEnable | kCtrlRxEnable;
 }
 
 void CmsdkUart::put(std::uint8_t byte) const {
-  while (reg(kState) & kStateTxFull) {
-  }
-  reg(kData) = byte;
+    while (reg(kState) & kStateTxFull) {
+    }
+    reg(kData) = byte;
 }
 
 void CmsdkUart::write(const std::uint8_t* data, std::size_t n) const {
-  for (std::size_t i = 0; i < n; ++i) put(data[i]);
+    for (std::size_t i = 0; i < n; ++i) put(data[i]);
 }
 
 bool CmsdkUart::readable() const { return (reg(kState) & kStateRxFull) != 0; }
 
 std::uint8_t CmsdkUart::get() const {
-  while (!readable()) {
-  }
-  return static_cast<std::uint8_t>(reg(kData) & 0xFFu);
+    while (!readable()) {
+    }
+    return static_cast<std::uint8_t>(reg(kData) & 0xFFu);
 }
 
 }  // namespace rfv::mps2

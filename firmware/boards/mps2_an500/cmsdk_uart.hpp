@@ -16,21 +16,21 @@ constexpr std::uintptr_t kUart2Base = 0x40006000u;
 constexpr std::uintptr_t kUart3Base = 0x40007000u;
 
 class CmsdkUart {
- public:
-  explicit constexpr CmsdkUart(std::uintptr_t base) : base_(base) {}
+public:
+    explicit constexpr CmsdkUart(std::uintptr_t base) : base_(base) {}
 
-  // Enables TX and RX; `bauddiv` = peripheral clock / baud (25 MHz / 230400 = 108).
-  void init(std::uint32_t bauddiv) const;
-  void put(std::uint8_t byte) const;
-  void write(const std::uint8_t* data, std::size_t n) const;
-  bool readable() const;
-  std::uint8_t get() const;  // blocks until a byte is there
+    // Enables TX and RX; `bauddiv` = peripheral clock / baud (25 MHz / 230400 = 108).
+    void init(std::uint32_t bauddiv) const;
+    void put(std::uint8_t byte) const;
+    void write(const std::uint8_t* data, std::size_t n) const;
+    bool readable() const;
+    std::uint8_t get() const;  // blocks until a byte is there
 
- private:
-  volatile std::uint32_t& reg(std::uintptr_t offset) const {
-    return *reinterpret_cast<volatile std::uint32_t*>(base_ + offset);
-  }
-  std::uintptr_t base_;
+private:
+    volatile std::uint32_t& reg(std::uintptr_t offset) const {
+        return *reinterpret_cast<volatile std::uint32_t*>(base_ + offset);
+    }
+    std::uintptr_t base_;
 };
 
 }  // namespace rfv::mps2

@@ -18,15 +18,15 @@
 namespace rfv::mps2 {
 
 class CycleTimer {
- public:
-  static constexpr std::uint32_t kHz = 25000000u;  // mps2-an500 PCLK
-  static void start();
-  static std::uint32_t now() { return *reinterpret_cast<volatile std::uint32_t*>(kBase + 0x04u); }
-  // Counts elapsed between two now() values (down-counter, wraps at 2^32).
-  static std::uint32_t elapsed(std::uint32_t from, std::uint32_t to) { return from - to; }
+public:
+    static constexpr std::uint32_t kHz = 25000000u;  // mps2-an500 PCLK
+    static void start();
+    static std::uint32_t now() { return *reinterpret_cast<volatile std::uint32_t*>(kBase + 0x04u); }
+    // Counts elapsed between two now() values (down-counter, wraps at 2^32).
+    static std::uint32_t elapsed(std::uint32_t from, std::uint32_t to) { return from - to; }
 
- private:
-  static constexpr std::uintptr_t kBase = 0x40000000u;  // CMSDK APB timer 0
+private:
+    static constexpr std::uintptr_t kBase = 0x40000000u;  // CMSDK APB timer 0
 };
 
 }  // namespace rfv::mps2

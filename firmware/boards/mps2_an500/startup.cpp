@@ -37,12 +37,12 @@ using rfv::mps2::kExitFault;
 using rfv::mps2::semihost_exit;
 
 [[gnu::noinline]] void init_memory_and_run() {
-  for (std::uint32_t *src = __data_load, *dst = __data_start; dst < __data_end;) *dst++ = *src++;
-  for (std::uint32_t* dst = __bss_start; dst < __bss_end;) *dst++ = 0;
-  for (auto f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
-  for (auto f = __init_array_start; f < __init_array_end; ++f) (*f)();
-  main();
-  semihost_exit(rfv::mps2::kExitMainReturned);
+    for (std::uint32_t *src = __data_load, *dst = __data_start; dst < __data_end;) *dst++ = *src++;
+    for (std::uint32_t* dst = __bss_start; dst < __bss_end;) *dst++ = 0;
+    for (auto f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
+    for (auto f = __init_array_start; f < __init_array_end; ++f) (*f)();
+    main();
+    semihost_exit(rfv::mps2::kExitMainReturned);
 }
 
 }  // namespace
@@ -53,16 +53,16 @@ extern "C" {
 // enables the FPU (CPACR at 0xE000ED88, CP10 and CP11 full access: ARMv7-M ARM B3.2.20)
 // and then calls the rest.
 [[gnu::naked, noreturn]] void Reset_Handler() {
-  __asm__ volatile(
-      "ldr r0, =__stack_top\n"
-      "msr msp, r0\n"
-      "ldr r0, =0xE000ED88\n"
-      "ldr r1, [r0]\n"
-      "orr r1, r1, #(0xF << 20)\n"
-      "str r1, [r0]\n"
-      "dsb\n"
-      "isb\n"
-      "b %0\n" ::"i"(init_memory_and_run));
+    __asm__ volatile(
+        "ldr r0, =__stack_top\n"
+        "msr msp, r0\n"
+        "ldr r0, =0xE000ED88\n"
+        "ldr r1, [r0]\n"
+        "orr r1, r1, #(0xF << 20)\n"
+        "str r1, [r0]\n"
+        "dsb\n"
+        "isb\n"
+        "b %0\n" ::"i"(init_memory_and_run));
 }
 
 void NMI_Handler() { semihost_exit(kExitFault + 0); }

@@ -41,10 +41,10 @@
 #include <cstring>
 
 #include "cmsdk_uart.hpp"
+#include "cycle_timer.hpp"
 #include "exit_status.hpp"
 #include "rfv/core_c_api.h"
 #include "semihosting.hpp"
-#include "cycle_timer.hpp"
 
 extern "C" {
 extern const std::uint8_t __ticks_start[];
@@ -62,8 +62,7 @@ constexpr std::uint16_t kVersion = 1;
 constexpr std::uint32_t kHeaderFixed = 32;
 constexpr std::uint32_t kConfigSize = 96;
 constexpr std::uint8_t kOpFeedIns = 0x01, kOpFeedRadio = 0x02, kOpPoll = 0x03, kOpTick = 0x04,
-                       kOpTakeRadioTx = 0x05, kOpTakeInsTx = 0x06, kOpCpuSample = 0x07,
-                       kOpReset = 0x08;
+                       kOpTakeRadioTx = 0x05, kOpTakeInsTx = 0x06, kOpCpuSample = 0x07, kOpReset = 0x08;
 static_assert(sizeof(rfv_config) == kConfigSize, "tick file carries one rfv_config");
 
 // Run options at the top of PSRAM (16 MiB at 0x60000000), four u32: magic, mode (kMode*),
@@ -86,40 +85,40 @@ std::uint8_t g_take_buf[0x10000];
 
 template <class T>
 T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
 }
 
 void put_u16(const CmsdkUart& u, std::uint16_t v) {
-  u.put(static_cast<std::uint8_t>(v));
-  u.put(static_cast<std::uint8_t>(v >> 8));
+    u.put(static_cast<std::uint8_t>(v));
+    u.put(static_cast<std::uint8_t>(v >> 8));
 }
 
 void put_u32(const CmsdkUart& u, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) u.put(static_cast<std::uint8_t>(v >> (8 * i)));
+    for (int i = 0; i < 4; ++i) u.put(static_cast<std::uint8_t>(v >> (8 * i)));
 }
 
 // Timer counts spent in f(); the reads bracket the call as tightly as the compiler allows.
 template <class F>
 [[gnu::always_inline]] inline std::uint32_t measure(F&& f) {
-  const std::uint32_t a = CycleTimer::now();
-  f();
-  const std::uint32_t b = CycleTimer::now();
-  return CycleTimer::elapsed(a, b);
+    const std::uint32_t a = CycleTimer::now();
+    f();
+    const std::uint32_t b = CycleTimer::now();
+    return CycleTimer::elapsed(a, b);
 }
 
 [[gnu::noinline]] void paint_stack() {
-  std::uint32_t* sp;
-  __asm__ volatile("mov %0, sp" : "=r"(sp));
-  for (std::uint32_t* p = __stack_bottom; p < sp - 64; ++p) *p = kStackPaint;
+    std::uint32_t* sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    for (std::uint32_t* p = __stack_bottom; p < sp - 64; ++p) *p = kStackPaint;
 }
 
 std::uint32_t stack_used() {
-  const std::uint32_t* p = __stack_bottom;
-  while (p < __stack_top && *p == kStackPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) -
-                                    reinterpret_cast<std::uintptr_t>(p));
+    const std::uint32_t* p = __stack_bottom;
+    while (p < __stack_top && *p == kStackPaint) ++p;
+    return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) -
+                                      reinterpret_cast<std::uintptr_t>(p));
 }
 
 [[noreturn]] void fail(std::uint32_t status) { semihost_exit(status); }
@@ -131,10 +130,10 @@ constexpr std::uint32_t kLoopA = 1000, kLoopB = 3000;
 // same (counts_to_instructions) and checks that both agree.
 std::uint32_t cycle_instructions(std::uint32_t counts, std::uint32_t calls, std::uint32_t overhead,
                                  std::uint32_t ns_per_insn) {
-  if (ns_per_insn == 0) return 0;
-  const std::uint32_t bare = counts - std::min<std::uint32_t>(counts, overhead * calls);
-  const std::uint64_t ns = static_cast<std::uint64_t>(bare) * (1000000000u / CycleTimer::kHz);
-  return static_cast<std::uint32_t>((ns + ns_per_insn / 2) / ns_per_insn);
+    if (ns_per_insn == 0) return 0;
+    const std::uint32_t bare = counts - std::min<std::uint32_t>(counts, overhead * calls);
+    const std::uint64_t ns = static_cast<std::uint64_t>(bare) * (1000000000u / CycleTimer::kHz);
+    return static_cast<std::uint32_t>((ns + ns_per_insn / 2) / ns_per_insn);
 }
 
 // Call classes of the cost channel, in record order.
@@ -142,165 +141,166 @@ enum Class : int { kClassFeed, kClassPoll, kClassTick, kClassTake, kClassReset, 
 
 // Exactly 2 instructions per iteration (subs, bne): a known instruction count for calibration.
 [[gnu::noinline]] void known_loop(std::uint32_t n) {
-  __asm__ volatile("1: subs %0, %0, #1\n bne 1b\n" : "+r"(n) : : "cc");
+    __asm__ volatile("1: subs %0, %0, #1\n bne 1b\n" : "+r"(n) : : "cc");
 }
 
 }  // namespace
 
 int main() {
-  paint_stack();
-  kRadioUart.init(25000000u / 230400u);
-  kCostUart.init(16);
-  kInsUart.init(25000000u / 921600u);
-  kStateUart.init(16);
-  CycleTimer::start();
+    paint_stack();
+    kRadioUart.init(25000000u / 230400u);
+    kCostUart.init(16);
+    kInsUart.init(25000000u / 921600u);
+    kStateUart.init(16);
+    CycleTimer::start();
 
-  std::uint32_t mode = kModeRecorded, ns_per_insn = 0, flags = 0;
-  const auto* opt = reinterpret_cast<const std::uint8_t*>(kOptionsAddr);
-  if (load<std::uint32_t>(opt) == kOptionsMagic) {
-    mode = load<std::uint32_t>(opt + 4);
-    ns_per_insn = load<std::uint32_t>(opt + 8);
-    flags = load<std::uint32_t>(opt + 12);
-    if (mode > kModeMeasured || (mode == kModeMeasured && ns_per_insn == 0)) fail(kExitBadFile);
-  }
+    std::uint32_t mode = kModeRecorded, ns_per_insn = 0, flags = 0;
+    const auto* opt = reinterpret_cast<const std::uint8_t*>(kOptionsAddr);
+    if (load<std::uint32_t>(opt) == kOptionsMagic) {
+        mode = load<std::uint32_t>(opt + 4);
+        ns_per_insn = load<std::uint32_t>(opt + 8);
+        flags = load<std::uint32_t>(opt + 12);
+        if (mode > kModeMeasured || (mode == kModeMeasured && ns_per_insn == 0)) fail(kExitBadFile);
+    }
 
-  const std::uint8_t* f = __ticks_start;
-  if (std::memcmp(f, kMagic, sizeof kMagic) != 0) fail(kExitBadMagic);
-  if (load<std::uint16_t>(f + 8) != kVersion) fail(kExitBadVersion);
-  const std::uint32_t header_size = load<std::uint16_t>(f + 10);
-  const std::uint32_t body_len = load<std::uint32_t>(f + 12);
-  const std::uint32_t n_ticks = load<std::uint32_t>(f + 16);
-  if (load<std::uint16_t>(f + 24) != kConfigSize || load<std::uint32_t>(f + 28) != RFV_CORE_API_VERSION ||
-      header_size < kHeaderFixed + kConfigSize || header_size + body_len > kTicksCapacity) {
-    fail(kExitBadFile);
-  }
-  rfv_config cfg;
-  std::memcpy(&cfg, f + kHeaderFixed, sizeof cfg);
-  if (rfv_config_check(&cfg) != nullptr) fail(kExitBadConfig);
-  rfv_core* core = rfv_core_create(&cfg);
-  if (core == nullptr) fail(kExitBadConfig);
-
-  const std::uint32_t overhead = measure([] {});
-  kCostUart.write(reinterpret_cast<const std::uint8_t*>("RFVC"), 4);
-  put_u16(kCostUart, 1);
-  put_u16(kCostUart, 0);
-  put_u32(kCostUart, CycleTimer::kHz);
-  put_u32(kCostUart, overhead);
-  put_u32(kCostUart, measure([] { known_loop(kLoopA); }));
-  put_u32(kCostUart, measure([] { known_loop(kLoopB); }));
-
-  const std::uint32_t period_cycles = cfg.period_us * kStm32CyclesPerUs;
-  const std::uint8_t* p = f + header_size;
-  const std::uint8_t* const end = p + body_len;
-  std::uint32_t ticks = 0, records = 0;
-  std::uint32_t counts[kClasses] = {};
-  std::uint16_t calls[kClasses] = {};
-  auto account = [&](Class c, std::uint32_t n) {
-    counts[c] += n;
-    ++calls[c];
-  };
-
-  auto need = [&](std::uint32_t n) {
-    if (static_cast<std::uint32_t>(end - p) < n) fail(kExitBadFile);
-  };
-
-  while (p < end) {
-    const std::uint8_t op = *p++;
-    ++records;
-    switch (op) {
-      case kOpFeedIns:
-      case kOpFeedRadio: {
-        need(2);
-        const std::uint16_t n = load<std::uint16_t>(p);
-        p += 2;
-        need(n);
-        const std::uint8_t* data = p;
-        p += n;
-        account(kClassFeed, op == kOpFeedIns ? measure([&] { rfv_core_feed_ins(core, data, n); })
-                                             : measure([&] { rfv_core_feed_radio(core, data, n); }));
-        break;
-      }
-      case kOpPoll: {
-        need(8);
-        const std::uint64_t now = load<std::uint64_t>(p);
-        p += 8;
-        account(kClassPoll, measure([&] { rfv_core_poll(core, now); }));
-        break;
-      }
-      case kOpTick: {
-        need(17);
-        const std::uint64_t now = load<std::uint64_t>(p);
-        const std::uint32_t e1 = load<std::uint32_t>(p + 8);
-        const std::uint32_t e2 = load<std::uint32_t>(p + 12);
-        const std::uint8_t has_edges = p[16];
-        p += 17;
-        rfv_edge_capture edges[2];
-        if (has_edges == 1) {
-          need(16);
-          for (int i = 0; i < 2; ++i) {
-            edges[i].count = load<std::uint32_t>(p + 8 * i);
-            edges[i].time_ns = load<std::uint32_t>(p + 8 * i + 4);
-          }
-          p += 16;
-        } else if (has_edges != 0) {
-          fail(kExitBadFile);
-        }
-        const rfv_edge_capture* ep = has_edges ? edges : nullptr;
-        account(kClassTick, measure([&] { rfv_core_tick(core, now, e1, e2, ep); }));
-        std::uint32_t cycle_counts = 0, cycle_calls = 0;
-        for (int c = 0; c < kClasses; ++c) {
-          put_u32(kCostUart, counts[c]);
-          put_u16(kCostUart, calls[c]);
-          cycle_counts += counts[c];
-          cycle_calls += calls[c];
-        }
-        const std::uint32_t insns = cycle_instructions(cycle_counts, cycle_calls, overhead, ns_per_insn);
-        put_u32(kCostUart, insns);
-        if (mode == kModeMeasured) rfv_core_cpu_sample(core, insns, period_cycles);
-        if (flags & kFlagStates) {
-          rfv_state st;
-          rfv_core_get_state(core, &st);
-          kStateUart.write(reinterpret_cast<const std::uint8_t*>(&st), sizeof st);
-        }
-        for (int c = 0; c < kClasses; ++c) counts[c] = calls[c] = 0;
-        ++ticks;
-        break;
-      }
-      case kOpTakeRadioTx:
-      case kOpTakeInsTx: {
-        need(4);
-        const std::uint16_t mx = load<std::uint16_t>(p);
-        p += 4;  // u16 max, u16 got (the recording's; not needed here)
-        std::size_t got = 0;
-        account(kClassTake, op == kOpTakeRadioTx
-                                ? measure([&] { got = rfv_core_take_radio_tx(core, g_take_buf, mx); })
-                                : measure([&] { got = rfv_core_take_ins_tx(core, g_take_buf, mx); }));
-        (op == kOpTakeRadioTx ? kRadioUart : kInsUart).write(g_take_buf, got);
-        break;
-      }
-      case kOpCpuSample: {
-        need(8);
-        const std::uint32_t busy = load<std::uint32_t>(p);
-        const std::uint32_t period = load<std::uint32_t>(p + 4);
-        p += 8;
-        if (mode == kModeRecorded) rfv_core_cpu_sample(core, busy, period);
-        break;
-      }
-      case kOpReset:
-        account(kClassReset, measure([&] { rfv_core_reset(core); }));
-        break;
-      default:
+    const std::uint8_t* f = __ticks_start;
+    if (std::memcmp(f, kMagic, sizeof kMagic) != 0) fail(kExitBadMagic);
+    if (load<std::uint16_t>(f + 8) != kVersion) fail(kExitBadVersion);
+    const std::uint32_t header_size = load<std::uint16_t>(f + 10);
+    const std::uint32_t body_len = load<std::uint32_t>(f + 12);
+    const std::uint32_t n_ticks = load<std::uint32_t>(f + 16);
+    if (load<std::uint16_t>(f + 24) != kConfigSize || load<std::uint32_t>(f + 28) != RFV_CORE_API_VERSION ||
+        header_size < kHeaderFixed + kConfigSize || header_size + body_len > kTicksCapacity) {
         fail(kExitBadFile);
     }
-  }
-  if (ticks != n_ticks) fail(kExitBadFile);
+    rfv_config cfg;
+    std::memcpy(&cfg, f + kHeaderFixed, sizeof cfg);
+    if (rfv_config_check(&cfg) != nullptr) fail(kExitBadConfig);
+    rfv_core* core = rfv_core_create(&cfg);
+    if (core == nullptr) fail(kExitBadConfig);
 
-  kCostUart.write(reinterpret_cast<const std::uint8_t*>("RFVE"), 4);
-  put_u32(kCostUart, ticks);
-  put_u32(kCostUart, records);
-  put_u32(kCostUart, stack_used());
-  put_u32(kCostUart, static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) -
-                                                reinterpret_cast<std::uintptr_t>(__stack_bottom)));
-  put_u32(kCostUart, ns_per_insn);
-  semihost_exit(kExitOk);
+    const std::uint32_t overhead = measure([] {});
+    kCostUart.write(reinterpret_cast<const std::uint8_t*>("RFVC"), 4);
+    put_u16(kCostUart, 1);
+    put_u16(kCostUart, 0);
+    put_u32(kCostUart, CycleTimer::kHz);
+    put_u32(kCostUart, overhead);
+    put_u32(kCostUart, measure([] { known_loop(kLoopA); }));
+    put_u32(kCostUart, measure([] { known_loop(kLoopB); }));
+
+    const std::uint32_t period_cycles = cfg.period_us * kStm32CyclesPerUs;
+    const std::uint8_t* p = f + header_size;
+    const std::uint8_t* const end = p + body_len;
+    std::uint32_t ticks = 0, records = 0;
+    std::uint32_t counts[kClasses] = {};
+    std::uint16_t calls[kClasses] = {};
+    auto account = [&](Class c, std::uint32_t n) {
+        counts[c] += n;
+        ++calls[c];
+    };
+
+    auto need = [&](std::uint32_t n) {
+        if (static_cast<std::uint32_t>(end - p) < n) fail(kExitBadFile);
+    };
+
+    while (p < end) {
+        const std::uint8_t op = *p++;
+        ++records;
+        switch (op) {
+            case kOpFeedIns:
+            case kOpFeedRadio: {
+                need(2);
+                const std::uint16_t n = load<std::uint16_t>(p);
+                p += 2;
+                need(n);
+                const std::uint8_t* data = p;
+                p += n;
+                account(kClassFeed, op == kOpFeedIns ? measure([&] { rfv_core_feed_ins(core, data, n); })
+                                                     : measure([&] { rfv_core_feed_radio(core, data, n); }));
+                break;
+            }
+            case kOpPoll: {
+                need(8);
+                const std::uint64_t now = load<std::uint64_t>(p);
+                p += 8;
+                account(kClassPoll, measure([&] { rfv_core_poll(core, now); }));
+                break;
+            }
+            case kOpTick: {
+                need(17);
+                const std::uint64_t now = load<std::uint64_t>(p);
+                const std::uint32_t e1 = load<std::uint32_t>(p + 8);
+                const std::uint32_t e2 = load<std::uint32_t>(p + 12);
+                const std::uint8_t has_edges = p[16];
+                p += 17;
+                rfv_edge_capture edges[2];
+                if (has_edges == 1) {
+                    need(16);
+                    for (int i = 0; i < 2; ++i) {
+                        edges[i].count = load<std::uint32_t>(p + 8 * i);
+                        edges[i].time_ns = load<std::uint32_t>(p + 8 * i + 4);
+                    }
+                    p += 16;
+                } else if (has_edges != 0) {
+                    fail(kExitBadFile);
+                }
+                const rfv_edge_capture* ep = has_edges ? edges : nullptr;
+                account(kClassTick, measure([&] { rfv_core_tick(core, now, e1, e2, ep); }));
+                std::uint32_t cycle_counts = 0, cycle_calls = 0;
+                for (int c = 0; c < kClasses; ++c) {
+                    put_u32(kCostUart, counts[c]);
+                    put_u16(kCostUart, calls[c]);
+                    cycle_counts += counts[c];
+                    cycle_calls += calls[c];
+                }
+                const std::uint32_t insns =
+                    cycle_instructions(cycle_counts, cycle_calls, overhead, ns_per_insn);
+                put_u32(kCostUart, insns);
+                if (mode == kModeMeasured) rfv_core_cpu_sample(core, insns, period_cycles);
+                if (flags & kFlagStates) {
+                    rfv_state st;
+                    rfv_core_get_state(core, &st);
+                    kStateUart.write(reinterpret_cast<const std::uint8_t*>(&st), sizeof st);
+                }
+                for (int c = 0; c < kClasses; ++c) counts[c] = calls[c] = 0;
+                ++ticks;
+                break;
+            }
+            case kOpTakeRadioTx:
+            case kOpTakeInsTx: {
+                need(4);
+                const std::uint16_t mx = load<std::uint16_t>(p);
+                p += 4;  // u16 max, u16 got (the recording's; not needed here)
+                std::size_t got = 0;
+                account(kClassTake, op == kOpTakeRadioTx
+                                        ? measure([&] { got = rfv_core_take_radio_tx(core, g_take_buf, mx); })
+                                        : measure([&] { got = rfv_core_take_ins_tx(core, g_take_buf, mx); }));
+                (op == kOpTakeRadioTx ? kRadioUart : kInsUart).write(g_take_buf, got);
+                break;
+            }
+            case kOpCpuSample: {
+                need(8);
+                const std::uint32_t busy = load<std::uint32_t>(p);
+                const std::uint32_t period = load<std::uint32_t>(p + 4);
+                p += 8;
+                if (mode == kModeRecorded) rfv_core_cpu_sample(core, busy, period);
+                break;
+            }
+            case kOpReset:
+                account(kClassReset, measure([&] { rfv_core_reset(core); }));
+                break;
+            default:
+                fail(kExitBadFile);
+        }
+    }
+    if (ticks != n_ticks) fail(kExitBadFile);
+
+    kCostUart.write(reinterpret_cast<const std::uint8_t*>("RFVE"), 4);
+    put_u32(kCostUart, ticks);
+    put_u32(kCostUart, records);
+    put_u32(kCostUart, stack_used());
+    put_u32(kCostUart, static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) -
+                                                  reinterpret_cast<std::uintptr_t>(__stack_bottom)));
+    put_u32(kCostUart, ns_per_insn);
+    semihost_exit(kExitOk);
 }
