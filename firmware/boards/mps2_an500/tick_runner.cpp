@@ -144,41 +144,53 @@ enum Class : int { kClassFeed, kClassPoll, kClassTick, kClassTake, kClassReset, 
     __asm__ volatile("1: subs %0, %0, #1\n bne 1b\n" : "+r"(n) : : "cc");
 }
 
-}  // namespace
+// The run options at kOptionsAddr, or the defaults when the block is absent.
+struct RunOptions {
+    std::uint32_t mode = kModeRecorded;
+    std::uint32_t ns_per_insn = 0;
+    std::uint32_t flags = 0;
+};
 
-int main() {
-    paint_stack();
-    kRadioUart.init(25000000u / 230400u);
-    kCostUart.init(16);
-    kInsUart.init(25000000u / 921600u);
-    kStateUart.init(16);
-    CycleTimer::start();
-
-    std::uint32_t mode = kModeRecorded, ns_per_insn = 0, flags = 0;
+RunOptions read_options() {
+    RunOptions o;
     const auto* opt = reinterpret_cast<const std::uint8_t*>(kOptionsAddr);
     if (load<std::uint32_t>(opt) == kOptionsMagic) {
-        mode = load<std::uint32_t>(opt + 4);
-        ns_per_insn = load<std::uint32_t>(opt + 8);
-        flags = load<std::uint32_t>(opt + 12);
-        if (mode > kModeMeasured || (mode == kModeMeasured && ns_per_insn == 0)) fail(kExitBadFile);
+        o.mode = load<std::uint32_t>(opt + 4);
+        o.ns_per_insn = load<std::uint32_t>(opt + 8);
+        o.flags = load<std::uint32_t>(opt + 12);
+        if (o.mode > kModeMeasured || (o.mode == kModeMeasured && o.ns_per_insn == 0)) fail(kExitBadFile);
     }
+    return o;
+}
 
-    const std::uint8_t* f = __ticks_start;
+// The tick file's header, checked: its configuration and where the records are.
+struct TickFile {
+    rfv_config cfg;
+    const std::uint8_t* body;
+    std::uint32_t body_len;
+    std::uint32_t n_ticks;
+};
+
+TickFile open_tick_file(const std::uint8_t* f) {
     if (std::memcmp(f, kMagic, sizeof kMagic) != 0) fail(kExitBadMagic);
     if (load<std::uint16_t>(f + 8) != kVersion) fail(kExitBadVersion);
     const std::uint32_t header_size = load<std::uint16_t>(f + 10);
-    const std::uint32_t body_len = load<std::uint32_t>(f + 12);
-    const std::uint32_t n_ticks = load<std::uint32_t>(f + 16);
+    TickFile t;
+    t.body_len = load<std::uint32_t>(f + 12);
+    t.n_ticks = load<std::uint32_t>(f + 16);
     if (load<std::uint16_t>(f + 24) != kConfigSize || load<std::uint32_t>(f + 28) != RFV_CORE_API_VERSION ||
-        header_size < kHeaderFixed + kConfigSize || header_size + body_len > kTicksCapacity) {
+        header_size < kHeaderFixed + kConfigSize || header_size + t.body_len > kTicksCapacity) {
         fail(kExitBadFile);
     }
-    rfv_config cfg;
-    std::memcpy(&cfg, f + kHeaderFixed, sizeof cfg);
-    if (rfv_config_check(&cfg) != nullptr) fail(kExitBadConfig);
-    rfv_core* core = rfv_core_create(&cfg);
-    if (core == nullptr) fail(kExitBadConfig);
+    std::memcpy(&t.cfg, f + kHeaderFixed, sizeof t.cfg);
+    if (rfv_config_check(&t.cfg) != nullptr) fail(kExitBadConfig);
+    t.body = f + header_size;
+    return t;
+}
 
+// Cost channel preamble: the timer rate, one empty measurement and the two calibration loops.
+// Returns the empty measurement's counts (the per-call overhead).
+std::uint32_t write_preamble() {
     const std::uint32_t overhead = measure([] {});
     kCostUart.write(reinterpret_cast<const std::uint8_t*>("RFVC"), 4);
     put_u16(kCostUart, 1);
@@ -187,114 +199,11 @@ int main() {
     put_u32(kCostUart, overhead);
     put_u32(kCostUart, measure([] { known_loop(kLoopA); }));
     put_u32(kCostUart, measure([] { known_loop(kLoopB); }));
+    return overhead;
+}
 
-    const std::uint32_t period_cycles = cfg.period_us * kStm32CyclesPerUs;
-    const std::uint8_t* p = f + header_size;
-    const std::uint8_t* const end = p + body_len;
-    std::uint32_t ticks = 0, records = 0;
-    std::uint32_t counts[kClasses] = {};
-    std::uint16_t calls[kClasses] = {};
-    auto account = [&](Class c, std::uint32_t n) {
-        counts[c] += n;
-        ++calls[c];
-    };
-
-    auto need = [&](std::uint32_t n) {
-        if (static_cast<std::uint32_t>(end - p) < n) fail(kExitBadFile);
-    };
-
-    while (p < end) {
-        const std::uint8_t op = *p++;
-        ++records;
-        switch (op) {
-            case kOpFeedIns:
-            case kOpFeedRadio: {
-                need(2);
-                const std::uint16_t n = load<std::uint16_t>(p);
-                p += 2;
-                need(n);
-                const std::uint8_t* data = p;
-                p += n;
-                account(kClassFeed, op == kOpFeedIns ? measure([&] { rfv_core_feed_ins(core, data, n); })
-                                                     : measure([&] { rfv_core_feed_radio(core, data, n); }));
-                break;
-            }
-            case kOpPoll: {
-                need(8);
-                const std::uint64_t now = load<std::uint64_t>(p);
-                p += 8;
-                account(kClassPoll, measure([&] { rfv_core_poll(core, now); }));
-                break;
-            }
-            case kOpTick: {
-                need(17);
-                const std::uint64_t now = load<std::uint64_t>(p);
-                const std::uint32_t e1 = load<std::uint32_t>(p + 8);
-                const std::uint32_t e2 = load<std::uint32_t>(p + 12);
-                const std::uint8_t has_edges = p[16];
-                p += 17;
-                rfv_edge_capture edges[2];
-                if (has_edges == 1) {
-                    need(16);
-                    for (int i = 0; i < 2; ++i) {
-                        edges[i].count = load<std::uint32_t>(p + 8 * i);
-                        edges[i].time_ns = load<std::uint32_t>(p + 8 * i + 4);
-                    }
-                    p += 16;
-                } else if (has_edges != 0) {
-                    fail(kExitBadFile);
-                }
-                const rfv_edge_capture* ep = has_edges ? edges : nullptr;
-                account(kClassTick, measure([&] { rfv_core_tick(core, now, e1, e2, ep); }));
-                std::uint32_t cycle_counts = 0, cycle_calls = 0;
-                for (int c = 0; c < kClasses; ++c) {
-                    put_u32(kCostUart, counts[c]);
-                    put_u16(kCostUart, calls[c]);
-                    cycle_counts += counts[c];
-                    cycle_calls += calls[c];
-                }
-                const std::uint32_t insns =
-                    cycle_instructions(cycle_counts, cycle_calls, overhead, ns_per_insn);
-                put_u32(kCostUart, insns);
-                if (mode == kModeMeasured) rfv_core_cpu_sample(core, insns, period_cycles);
-                if (flags & kFlagStates) {
-                    rfv_state st;
-                    rfv_core_get_state(core, &st);
-                    kStateUart.write(reinterpret_cast<const std::uint8_t*>(&st), sizeof st);
-                }
-                for (int c = 0; c < kClasses; ++c) counts[c] = calls[c] = 0;
-                ++ticks;
-                break;
-            }
-            case kOpTakeRadioTx:
-            case kOpTakeInsTx: {
-                need(4);
-                const std::uint16_t mx = load<std::uint16_t>(p);
-                p += 4;  // u16 max, u16 got (the recording's; not needed here)
-                std::size_t got = 0;
-                account(kClassTake, op == kOpTakeRadioTx
-                                        ? measure([&] { got = rfv_core_take_radio_tx(core, g_take_buf, mx); })
-                                        : measure([&] { got = rfv_core_take_ins_tx(core, g_take_buf, mx); }));
-                (op == kOpTakeRadioTx ? kRadioUart : kInsUart).write(g_take_buf, got);
-                break;
-            }
-            case kOpCpuSample: {
-                need(8);
-                const std::uint32_t busy = load<std::uint32_t>(p);
-                const std::uint32_t period = load<std::uint32_t>(p + 4);
-                p += 8;
-                if (mode == kModeRecorded) rfv_core_cpu_sample(core, busy, period);
-                break;
-            }
-            case kOpReset:
-                account(kClassReset, measure([&] { rfv_core_reset(core); }));
-                break;
-            default:
-                fail(kExitBadFile);
-        }
-    }
-    if (ticks != n_ticks) fail(kExitBadFile);
-
+// Cost channel trailer.
+void write_trailer(std::uint32_t ticks, std::uint32_t records, std::uint32_t ns_per_insn) {
     kCostUart.write(reinterpret_cast<const std::uint8_t*>("RFVE"), 4);
     put_u32(kCostUart, ticks);
     put_u32(kCostUart, records);
@@ -302,5 +211,190 @@ int main() {
     put_u32(kCostUart, static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) -
                                                   reinterpret_cast<std::uintptr_t>(__stack_bottom)));
     put_u32(kCostUart, ns_per_insn);
+}
+
+// Replays the records into one core: each record is one C-ABI call, timed into its call class;
+// a TICK record closes the cycle (its costs to the cost channel, the measured CPU sample, the
+// state snapshot).
+class Replay {
+public:
+    Replay(rfv_core* core, const TickFile& file, const RunOptions& opt, std::uint32_t overhead)
+        : core_(core),
+          opt_(opt),
+          overhead_(overhead),
+          period_cycles_(file.cfg.period_us * kStm32CyclesPerUs),
+          p_(file.body),
+          end_(file.body + file.body_len) {}
+
+    void run() {
+        while (p_ < end_) {
+            const std::uint8_t op = *p_++;
+            ++records_;
+            switch (op) {
+                case kOpFeedIns:
+                case kOpFeedRadio:
+                    feed(op);
+                    break;
+                case kOpPoll:
+                    poll();
+                    break;
+                case kOpTick:
+                    tick();
+                    break;
+                case kOpTakeRadioTx:
+                case kOpTakeInsTx:
+                    take(op);
+                    break;
+                case kOpCpuSample:
+                    cpu_sample();
+                    break;
+                case kOpReset:
+                    account(kClassReset, measure([&] { rfv_core_reset(core_); }));
+                    break;
+                default:
+                    fail(kExitBadFile);
+            }
+        }
+    }
+
+    std::uint32_t ticks() const { return ticks_; }
+    std::uint32_t records() const { return records_; }
+
+private:
+    void need(std::uint32_t n) const {
+        if (static_cast<std::uint32_t>(end_ - p_) < n) fail(kExitBadFile);
+    }
+
+    void account(Class c, std::uint32_t n) {
+        counts_[c] += n;
+        ++calls_[c];
+    }
+
+    // FEED_INS / FEED_RADIO: u16 length, the bytes.
+    void feed(std::uint8_t op) {
+        need(2);
+        const std::uint16_t n = load<std::uint16_t>(p_);
+        p_ += 2;
+        need(n);
+        const std::uint8_t* data = p_;
+        p_ += n;
+        rfv_core* core = core_;
+        account(kClassFeed, op == kOpFeedIns ? measure([&] { rfv_core_feed_ins(core, data, n); })
+                                             : measure([&] { rfv_core_feed_radio(core, data, n); }));
+    }
+
+    // POLL: u64 now_us.
+    void poll() {
+        need(8);
+        const std::uint64_t now = load<std::uint64_t>(p_);
+        p_ += 8;
+        rfv_core* core = core_;
+        account(kClassPoll, measure([&] { rfv_core_poll(core, now); }));
+    }
+
+    // TICK: u64 now_us, u32 enc1, u32 enc2, u8 has_edges, then 2 x (u32 count, u32 time_ns) if 1.
+    void tick() {
+        need(17);
+        const std::uint64_t now = load<std::uint64_t>(p_);
+        const std::uint32_t e1 = load<std::uint32_t>(p_ + 8);
+        const std::uint32_t e2 = load<std::uint32_t>(p_ + 12);
+        const std::uint8_t has_edges = p_[16];
+        p_ += 17;
+        rfv_edge_capture edges[2];
+        if (has_edges == 1) {
+            need(16);
+            for (int i = 0; i < 2; ++i) {
+                edges[i].count = load<std::uint32_t>(p_ + 8 * i);
+                edges[i].time_ns = load<std::uint32_t>(p_ + 8 * i + 4);
+            }
+            p_ += 16;
+        } else if (has_edges != 0) {
+            fail(kExitBadFile);
+        }
+        const rfv_edge_capture* ep = has_edges ? edges : nullptr;
+        rfv_core* core = core_;
+        account(kClassTick, measure([&] { rfv_core_tick(core, now, e1, e2, ep); }));
+        end_cycle();
+    }
+
+    // The cycle's costs per class and its instructions to the cost channel; in measured mode
+    // those instructions are the core's CPU sample; the state snapshot if asked for.
+    void end_cycle() {
+        std::uint32_t cycle_counts = 0, cycle_calls = 0;
+        for (int c = 0; c < kClasses; ++c) {
+            put_u32(kCostUart, counts_[c]);
+            put_u16(kCostUart, calls_[c]);
+            cycle_counts += counts_[c];
+            cycle_calls += calls_[c];
+        }
+        const std::uint32_t insns =
+            cycle_instructions(cycle_counts, cycle_calls, overhead_, opt_.ns_per_insn);
+        put_u32(kCostUart, insns);
+        if (opt_.mode == kModeMeasured) rfv_core_cpu_sample(core_, insns, period_cycles_);
+        if (opt_.flags & kFlagStates) {
+            rfv_state st;
+            rfv_core_get_state(core_, &st);
+            kStateUart.write(reinterpret_cast<const std::uint8_t*>(&st), sizeof st);
+        }
+        for (int c = 0; c < kClasses; ++c) counts_[c] = calls_[c] = 0;
+        ++ticks_;
+    }
+
+    // TAKE_RADIO_TX / TAKE_INS_TX: u16 max, u16 got (the recording's; not needed here). The
+    // bytes taken go to the radio or the VN-100 UART.
+    void take(std::uint8_t op) {
+        need(4);
+        const std::uint16_t mx = load<std::uint16_t>(p_);
+        p_ += 4;
+        std::size_t got = 0;
+        rfv_core* core = core_;
+        account(kClassTake, op == kOpTakeRadioTx
+                                ? measure([&] { got = rfv_core_take_radio_tx(core, g_take_buf, mx); })
+                                : measure([&] { got = rfv_core_take_ins_tx(core, g_take_buf, mx); }));
+        (op == kOpTakeRadioTx ? kRadioUart : kInsUart).write(g_take_buf, got);
+    }
+
+    // CPU_SAMPLE: u32 busy, u32 period; passed on in recorded mode only.
+    void cpu_sample() {
+        need(8);
+        const std::uint32_t busy = load<std::uint32_t>(p_);
+        const std::uint32_t period = load<std::uint32_t>(p_ + 4);
+        p_ += 8;
+        if (opt_.mode == kModeRecorded) rfv_core_cpu_sample(core_, busy, period);
+    }
+
+    rfv_core* const core_;
+    const RunOptions opt_;
+    const std::uint32_t overhead_;
+    const std::uint32_t period_cycles_;
+    const std::uint8_t* p_;
+    const std::uint8_t* const end_;
+    std::uint32_t ticks_ = 0, records_ = 0;
+    std::uint32_t counts_[kClasses] = {};
+    std::uint16_t calls_[kClasses] = {};
+};
+
+}  // namespace
+
+// The phases of a run: set up the UARTs and the timer, read the options and the tick file,
+// create the core, write the cost preamble, replay every record, write the trailer.
+int main() {
+    paint_stack();
+    kRadioUart.init(25000000u / 230400u);
+    kCostUart.init(16);
+    kInsUart.init(25000000u / 921600u);
+    kStateUart.init(16);
+    CycleTimer::start();
+
+    const RunOptions opt = read_options();
+    const TickFile file = open_tick_file(__ticks_start);
+    rfv_core* core = rfv_core_create(&file.cfg);
+    if (core == nullptr) fail(kExitBadConfig);
+
+    Replay replay(core, file, opt, write_preamble());
+    replay.run();
+    if (replay.ticks() != file.n_ticks) fail(kExitBadFile);
+
+    write_trailer(replay.ticks(), replay.records(), opt.ns_per_insn);
     semihost_exit(kExitOk);
 }
