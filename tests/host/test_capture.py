@@ -17,6 +17,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from hostframes import PERIOD, stream_bytes
+from hostsupport import record_bytes
 from rfv.capture import CaptureWriter, read_capture
 from rfv.capture import topics
 from rfv.capture.stream_table import TelemetryAccumulator
@@ -25,22 +26,6 @@ from rfv.protocol.bulk import decode_bytes
 from rfv.protocol.stream import DETECT_WINDOW, StreamDecoder
 from rfv.protocol.table import TELEMETRY_COLUMNS
 from rfv.transport.events import LinkEvent
-
-
-def record_bytes(path, data: bytes, piece: int = 320, t0_ns: int = 1_700_000_000_000_000_000,
-                 close: bool = True, **kw) -> CaptureWriter:
-    """Write `data` as reads of `piece` bytes 20 ms apart, decoded, like rfv record does."""
-    w = CaptureWriter(str(path), metadata={"port": "test", "baud": 230400}, **kw)
-    w.write_event(LinkEvent("opened", t0_ns, "test"))
-    dec = StreamDecoder()
-    for k in range(0, len(data), piece):
-        t = t0_ns + (k // piece) * 20_000_000
-        chunk = data[k:k + piece]
-        w.write_raw(t, chunk)
-        w.write_frames(t, dec.feed(chunk))
-    if close:
-        w.close()
-    return w
 
 
 def test_round_trip_keeps_every_byte_and_decoded_sample(tmp_path):
@@ -174,7 +159,7 @@ def test_unclosed_recording_reads_everything_flushed(tmp_path):
     assert "was not closed" in cap.notice()
 
 
-def test_truncated_file_reads_up_to_the_damage_and_says_where(tmp_path):
+def test_truncated_file_reads_up_to_the_cut_and_says_where(tmp_path):
     path = tmp_path / "e.mcap"
     data = stream_bytes(3000)
     record_bytes(path, data, flush_interval=0.0)  # one chunk per read: many cut points
@@ -198,8 +183,12 @@ def test_truncated_file_reads_up_to_the_damage_and_says_where(tmp_path):
     bad = tmp_path / "flipped.mcap"
     bad.write_bytes(bytes(mid))
     cap = read_capture(bad)
-    assert cap.state == "truncated" and 0 < cap.stop_offset < len(whole) // 2 + 40
-    assert data.startswith(cap.raw.data) and len(cap.raw.data) > 0
+    # the damaged chunk is reported and skipped; everything before and after it is read
+    assert cap.state == "damaged" and len(cap.damages) >= 1
+    assert cap.damages[0].start <= len(whole) // 2 < cap.damages[-1].end
+    hole = int(cap.raw.holes[0])
+    assert data.startswith(cap.raw.data[:hole]) and data.endswith(cap.raw.data[hole:])
+    assert 0 < len(data) - len(cap.raw.data) <= 2 * 320
 
 
 def test_not_a_capture(tmp_path):

@@ -133,7 +133,7 @@ def test_truncated_capture_is_read_up_to_the_damage(recorded, tmp_path):
     assert r.returncode in (0, 1)
     assert "warning:" in r.stderr and str(cut) in r.stderr
     if r.returncode == 1:
-        assert "truncated or damaged at byte" in r.stderr
+        assert "is truncated at byte" in r.stderr and "damage: bytes " in r.stderr
     else:
         assert "was not closed" in r.stderr
     s = json.loads(r.stdout)

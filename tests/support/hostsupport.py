@@ -117,3 +117,24 @@ class DroppingServer:
 
     def close(self) -> None:
         self.drop()
+
+
+def record_bytes(path, data: bytes, piece: int = 320, t0_ns: int = 1_700_000_000_000_000_000,
+                 close: bool = True, **kw):
+    """Write `data` as reads of `piece` bytes 20 ms apart, decoded, like rfv record does;
+    returns the rfv.capture.CaptureWriter (closed unless `close` is False)."""
+    from rfv.capture import CaptureWriter
+    from rfv.protocol.stream import StreamDecoder
+    from rfv.transport.events import LinkEvent
+
+    w = CaptureWriter(str(path), metadata={"port": "test", "baud": 230400}, **kw)
+    w.write_event(LinkEvent("opened", t0_ns, "test"))
+    dec = StreamDecoder()
+    for k in range(0, len(data), piece):
+        t = t0_ns + (k // piece) * 20_000_000
+        chunk = data[k:k + piece]
+        w.write_raw(t, chunk)
+        w.write_frames(t, dec.feed(chunk))
+    if close:
+        w.close()
+    return w

@@ -69,9 +69,14 @@ def capture_stats(cap: Capture, res: DecodeResult) -> dict:
         "board_span_s": float(t[-1] - t[0]) if n > 1 else 0.0,
         "frames": int(res.frames), "telemetry_frames": int(n),
         "status_frames": len(res.status), "other_frames": len(res.other),
-        "crc_failures": int(res.crc_failures), "frames_lost": int(res.seq_gaps),
-        "bytes_discarded": int(res.bytes_discarded),
+        "crc_failures": int(res.crc_failures), "bytes_discarded": int(res.bytes_discarded),
     }
+    # Sequence gaps across a damaged stretch of the file are capture damage, not radio loss:
+    # the damage's own count (exact from the chunk index, else estimated) is taken out.
+    damage = cap.samples_lost
+    out["frames_lost"] = max(0, int(res.seq_gaps) - damage)
+    out["frames_lost_damage"] = int(damage)
+    out["damaged_stretches"] = len(cap.damages)
     out["rate_hz"] = (n - 1) / out["board_span_s"] if out["board_span_s"] > 0 else 0.0
     lost = [e for e in cap.link_events if e.kind == "lost"]
     back = [e for e in cap.link_events if e.kind == "reopened"]
@@ -128,7 +133,9 @@ def format_stats(s: dict) -> str:
         f"rate          {s['rate_hz']:.2f} telemetry frames/s",
         f"received      {s['bytes']} bytes, {s['bytes_discarded']} not in a valid frame",
         f"CRC failures  {s['crc_failures']}",
-        f"frames lost   {s['frames_lost']} (sequence gaps)",
+        f"frames lost   {s['frames_lost']} (sequence gaps)"
+        + (f"; {s['frames_lost_damage']} more in {s['damaged_stretches']} damaged stretch"
+           f"{'es' if s['damaged_stretches'] != 1 else ''} of the file" if s['damaged_stretches'] else ""),
         f"link gaps     {s['link_gaps']} ({s['link_gap_s']:.3f} s without a port)",
         f"period        {s['period_s'] * us:.0f} us median (board clock, resolution "
         f"{s['t_board_resolution_s'] * us:.0f} us)",

@@ -11,8 +11,8 @@ def register(subparsers) -> None:
         "export", help=HELP,
         description=HELP + ". Columns: rfv.protocol.table.TELEMETRY_COLUMNS (SI units, angles "
         "and t_board unwrapped, one 0/1 column per flag bit) plus t_host, the host receive "
-        "time [s since the Unix epoch]. Exit status 1: the capture is damaged and the table "
-        "holds the part before the damage.")
+        "time [s since the Unix epoch]. Exit status 1: the capture is damaged; the table "
+        "holds everything intact and each damaged stretch is listed on stderr.")
     p.add_argument("capture", metavar="FILE.mcap")
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="output file: .csv, .npz (numpy) or .mat (MATLAB)")
@@ -22,7 +22,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from rfv.cli._capture import open_capture
+    from rfv.cli._capture import damage_status, open_capture
     from rfv.capture.analysis import decode_capture, table_with_host_time
     from rfv.protocol.table import check_path, write_table
 
@@ -38,4 +38,4 @@ def run(args) -> int:
         write_table(args.output, table)
         bar.update()
     print(f"wrote {len(table)} samples ({len(table.dtype.names)} columns) to {args.output}")
-    return 1 if cap.state == "truncated" else 0
+    return damage_status(cap)

@@ -41,7 +41,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from rfv.cli._capture import open_capture
+    from rfv.cli._capture import damage_status, open_capture
     from rfv.capture.replay import ReplaySource, replay_to_port
 
     cap = open_capture(args.capture, "replay")
@@ -55,7 +55,7 @@ def run(args) -> int:
             port.close()
         print(f"wrote {written} bytes ({len(cap.raw.t_ns)} reads, {cap.duration_s:.2f} s "
               f"recorded) to {args.to_port} in {took:.2f} s")
-        return 1 if cap.state == "truncated" else 0
+        return damage_status(cap)
     from rfv.cli.live import require_display
     from rfv.live import run_live
 
@@ -66,4 +66,4 @@ def run(args) -> int:
     d = window.decoder
     print(f"replayed {window.bytes_received} bytes: {d.frames} frames, {d.crc_failures} CRC "
           f"failures, {d.seq_gaps} frames lost")
-    return 1 if cap.state == "truncated" else 0
+    return damage_status(cap)
