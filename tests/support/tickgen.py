@@ -97,7 +97,7 @@ def record(s: Scenario) -> Recording:
     """Runs the host core through scenario `s` and returns the recorded calls and outputs."""
     cfg = make_config(**s.config)
     core = RecordingCore(FirmwareCore(cfg), TickWriter(cfg, meta={"scenario": s.name,
-                                                                  "source": "tests/emulation/tickgen.py"}))
+                                                                  "source": "tests/support/tickgen.py"}))
     responder = Vn100Sim()
     n_ticks = int(round(s.duration_s * 1e6 / PERIOD_US))
     next_vn_us = VN_PERIOD_US

@@ -12,7 +12,7 @@ axis picture (tick labels included) replay under every frame. Here:
   not every frame) paints the plot's major grid lines (at the axes' major tick values, cached
   per view range) and then the polylines of its visible curves (width-1 cosmetic pens: the
   raster engine's fast line path). The axes draw no grid, so the repainted region of a
-  frame (the view boxes) no longer touches the axes or titles and their pictures stay put.
+  frame (the view boxes) does not touch the axes or titles and their pictures stay put.
 """
 
 from __future__ import annotations
