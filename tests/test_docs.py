@@ -2,6 +2,8 @@
 
 * No file points outside the repository (a path into a ``shared`` folder next to it, or a
   ``prompts`` folder that does not exist).
+* Code and docs carry no project history (team roles, issue numbers, commit hashes): that is
+  what git log is for.
 * docs/conventions.md: its parameter table has exactly the keys of rfv.model.params, and the
   default VN-100 mounting and the NED -> I change it states are those of the firmware's default
   configuration and of the simulated sensor.
@@ -38,6 +40,20 @@ def test_no_reference_outside_the_repository():
     for path in _text_files((".py", ".md")):
         for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
             if any(ref in line for ref in OUTSIDE_REFS):
+                hits.append(f"{path.relative_to(REPO)}:{n}: {line.strip()}")
+    assert not hits, "\n".join(hits)
+
+
+# Spelled with character classes so that this file does not match itself.
+HISTORY = re.compile(r"\b[e]ngineers? +\d|\b[o]wner: |\b[i]ssue *#?\d+\b|\b[c]ommit +[0-9a-f]{7,40}\b", re.I)
+HISTORY_FILES = (".py", ".md", ".cpp", ".hpp", ".h", ".toml", ".sh", ".cmake", ".ld", ".ini")
+
+
+def test_no_project_history_in_code_or_docs():
+    hits = []
+    for path in _text_files(HISTORY_FILES):
+        for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+            if HISTORY.search(line):
                 hits.append(f"{path.relative_to(REPO)}:{n}: {line.strip()}")
     assert not hits, "\n".join(hits)
 
