@@ -29,7 +29,6 @@ import numpy as np
 import pytest
 
 from rfv.sil import scenarios
-from rfv.sil.board import BoardConfig
 from hiltools import run_over_pty, wrap
 from rfv.sil.plant import TRUTH_COLUMNS as C
 from rfv.sil.radio import LinkFaults
@@ -49,9 +48,7 @@ COUNT = 2 * math.pi / 4096
 
 
 def _cfg(name, **kw):
-    sc = scenarios.get(name)
-    p = scenarios.params_for(sc, kw.pop("params", None))
-    return BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), **kw)
+    return scenarios.get(name).board_config(kw.pop("params", None), **kw)
 
 
 def _aligned(run, fresh_only=True):
@@ -175,7 +172,7 @@ def test_contact_flag_follows_liftoff_and_touchdown():
     before = contact[(t > 0.1) & (t < t_off)]
     assert before.all()  # rolling (and yawing) on the ground: in contact
     lost = t[(t >= t_off) & ~contact]
-    # measured 14 ms (issue 6: within 20 ms)
+    # measured 14 ms (required: within 20 ms)
     assert lost.size and 0.008 <= lost[0] - t_off <= 0.016, (t_off, lost[:3])
     assert not contact[(t > t_off + 0.03) & (t < t_on)].any()
     back = t[(t >= t_on) & contact]

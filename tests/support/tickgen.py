@@ -1,10 +1,10 @@
 """A small closed-loop board for the emulation tests: records tick files of the host core.
 
 It plays the VN-100 (binary packets of the configured output at 800 Hz, per
-/work/prompts/frames.md and rfv.sil.sensors.vn100, whose Vn100Sim answers the core's register writes), two
+docs/conventions.md and rfv.sil.sensors.vn100, whose Vn100Sim answers the core's register writes), two
 quadrature encoders with edge captures, a host sending commands, and a board CPU reporting a
 (made-up, deterministic) busy time per tick. The host core (FirmwareCore) is wrapped in
-RecordingCore, so the file holds exactly the calls made. Scenarios cover the faults of issue 7:
+RecordingCore, so the file holds exactly the calls made. Scenarios cover the faults:
 VN-100 CRC errors, a silent VN-100, encoder glitches, plus commands and a non-default mounting.
 
 Independent of the simulated board (host/rfv/sil/board.py; only its sensor models are used): it exists so the host-vs-ARM comparison does not
@@ -97,7 +97,7 @@ def record(s: Scenario) -> Recording:
     """Runs the host core through scenario `s` and returns the recorded calls and outputs."""
     cfg = make_config(**s.config)
     core = RecordingCore(FirmwareCore(cfg), TickWriter(cfg, meta={"scenario": s.name,
-                                                                  "source": "tests/emulation/tickgen.py"}))
+                                                                  "source": "tests/support/tickgen.py"}))
     responder = Vn100Sim()
     n_ticks = int(round(s.duration_s * 1e6 / PERIOD_US))
     next_vn_us = VN_PERIOD_US
