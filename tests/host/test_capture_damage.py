@@ -133,14 +133,29 @@ def test_damaged_first_chunk_reads_the_rest_through_the_summary(tmp_path, good):
     assert cap.damages[0].start == ci.chunk_start_offset
 
 
+def _middle_of_chunk_around(data: bytes, pos: int) -> int:
+    """Offset of the middle of the Chunk record (opcode 0x06) nearest before `pos`, found by
+    walking the records (opcode u8, length u64) after the 8-byte magic."""
+    off, best = 8, None
+    while off + 9 <= len(data) and off <= pos:
+        op, n = data[off], int.from_bytes(data[off + 1:off + 9], "little")
+        if op == 0x06:
+            best = off + (9 + n) // 2
+        off += 9 + n
+    assert best is not None
+    return best
+
+
 def test_unclosed_capture_resynchronises_on_the_next_valid_chunk(tmp_path):
     data = stream_bytes(2000)
     path = tmp_path / "unclosed.mcap"
     w = record_bytes(path, data, flush_interval=0.0, close=False)
     w.flush()  # killed: no summary, no chunk index
     whole = bytearray(path.read_bytes())
-    # zero 3000 bytes in the middle: the end of one chunk, a few whole ones, the start of one
-    k = len(whole) // 2
+    # zero 3000 bytes from the middle of the chunk around the file's middle: the end of that
+    # chunk, a few whole ones, the start of one (starting inside a chunk: zeroing only a message
+    # index, which holds no data, would not be damage)
+    k = _middle_of_chunk_around(whole, len(whole) // 2)
     for j in range(k, k + 3000):
         whole[j] = 0
     bad = tmp_path / "unclosed-bad.mcap"
