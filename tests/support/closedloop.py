@@ -17,15 +17,11 @@ from rfv.model.params import Params
 from rfv.protocol import generated as g
 from rfv.protocol.codec import encode_frame
 from rfv.protocol.stream import StreamDecoder
-from rfv.sil.board import BoardConfig, SimBoard
-from rfv.sil.esc import Rotors
+from rfv.sil import scenarios
+from rfv.sil.board import SimBoard
 from rfv.sil.plant import TRUTH_COLUMNS
 
 REF_EVERY = 10  # ticks between Reference frames (20 ms)
-
-
-def rest_state() -> list[float]:
-    return [0.0] * 9
 
 
 @dataclass
@@ -56,8 +52,8 @@ class Host:
 
 
 def make_board(p: Params, mode: int = 0, seed: int = 1, **kw) -> SimBoard:
-    cfg = BoardConfig(params=p, s0=rest_state(), rotors=Rotors(), control_mode=mode, seed=seed, **kw)
-    return SimBoard(cfg)
+    """The closed-loop scenario's board (at rest, simulated rotors) on the plant p."""
+    return SimBoard(scenarios.get("closed-loop").board_config(p, control_mode=mode, seed=seed, **kw))
 
 
 def wait_for(host: Host, pred, max_ticks: int) -> bool:

@@ -66,8 +66,15 @@ class DriveSession:
         self._send(encode_frame("Reference", self.seq, flags=1, thrust_limit=0.0, yF_dot=0.0, yF_ddot=0.0, sigma=0.0,
                                 sigma_dot=0.0, sigma_ddot=0.0, alpha=0.0, alpha_dot=0.0, alpha_ddot=0.0))
 
+    def _read(self) -> bytes:
+        """What the port has now, without waiting (pyserial: in_waiting; else read())."""
+        waiting = getattr(self.port, "in_waiting", None)
+        if waiting is None:
+            return self.port.read()
+        return self.port.read(waiting) if waiting else b""
+
     def poll(self) -> None:
-        for f in self.dec.feed(self.port.read()):
+        for f in self.dec.feed(self._read()):
             if f.name == "ControlStatus":
                 self.report.statuses.append(f.fields)
             elif f.name == "Ack":

@@ -14,6 +14,9 @@
   leave the ground when Eq. 37's normal force reaches zero; in the air the yaw moment spins the
   body while the free wheels keep their rates, so Eq. 62's odometric yaw rate departs from the
   gyro's -- the firmware's contact test sees the lift-off -- and touch-down restores it.
+* ``closed-loop``: at rest, the inputs come from simulated ESCs and rotors driven by the
+  firmware's ESC pulses (rfv.sil.esc); the board stays disarmed until a host arms it
+  (`rfv drive`, docs/control.md).
 
 Each scenario's initial conditions may be overridden with the ``rfv sim`` options.
 
@@ -47,6 +50,7 @@ class Scenario:
     duration: float = 10.0
     body_inputs: Callable | None = None  # (t, weight [N]) -> (FzB, MxB, MyB, MzB)
     firmware: dict = field(default_factory=dict)
+    rotors: bool = False  # closed loop: the firmware's ESC pulses drive simulated rotors
 
     def s0(self, **override) -> list[float]:
         v = {k: getattr(self, k) for k in ("sigma0", "sigma_dot0", "alpha0", "alpha_dot0", "v0")}
@@ -76,6 +80,9 @@ class Scenario:
                 raise TypeError(f"board_config() sets {key} from the scenario; do not pass it")
         p = params if isinstance(params, Params) else load_params(params or self.params)
         label = params if isinstance(params, str) else (self.params if params is None else "custom")
+        if self.rotors and "rotors" not in board:
+            from rfv.sil.esc import Rotors
+            board["rotors"] = Rotors()
         return BoardConfig(params=p, s0=self.s0(**(initial or {})), body_inputs=self.inputs_for(p),
                            firmware={**self.firmware, **(firmware or {})}, scenario=self.name,
                            meta={"scenario": self.name, "params": label, **(meta or {})}, **board)
@@ -109,6 +116,8 @@ SCENARIOS = {s.name: s for s in (
              alpha0=0.1, v0=1.0, duration=5.0),
     Scenario("lift-off", "thrust ramp above the weight: the wheels leave the ground and touch down", "set1",
              duration=1.5, body_inputs=liftoff_inputs),
+    Scenario("closed-loop", "at rest, simulated rotors on the firmware's ESC pulses: arm and drive it with rfv drive",
+             "set1", duration=60.0, rotors=True),
 )}
 
 
