@@ -22,7 +22,7 @@ TEST_HELPERS = {p.stem for p in (REPO / "tests" / "support").glob("*.py")} | {"h
 RANKS = {
     "errors": 0,
     "protocol": 1, "model": 1, "transport": 1,
-    "firmware": 2, "capture": 2,
+    "firmware": 2, "capture": 2, "control": 2,
     "live": 3, "validate": 3, "identify": 3, "sil": 3,
     "cli": 4,
     "__main__": 5, "__init__": 5,

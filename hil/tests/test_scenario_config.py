@@ -1,9 +1,11 @@
 """A scenario becomes a BoardConfig in one place, Scenario.board_config, and every caller uses it.
 
-* No module of the package, the tests or the benchmarks calls BoardConfig(...) except
-  rfv/sil/scenarios.py, so the command line (rfv sil, rfv firmware emulate), the tick-file cases
-  of the emulation tests, the HIL tests and the benchmarks cannot differ in how a scenario is set
-  up (body inputs, firmware overrides, scenario name).
+* No module of the package, the tests or the benchmarks builds a BoardConfig(...) from a
+  scenario by hand (a call in a function that looks a scenario up, or whose arguments take a
+  scenario's initial state, inputs or parameters), so the command line (rfv sil, rfv firmware
+  emulate), the tick-file cases of the emulation tests, the HIL tests and the benchmarks cannot
+  differ in how a scenario is set up (body inputs, firmware overrides, scenario name). A
+  BoardConfig of a state that is not a scenario's is built directly.
 * What board_config sets: the inputs computed for the parameters actually used, the scenario's
   firmware overrides under the caller's, the initial-condition overrides, the name the physics
   child process rebuilds the inputs from.
@@ -26,24 +28,51 @@ REPO = Path(__file__).resolve().parents[2]
 T = np.linspace(0.0, 1.5, 301)
 
 
-def _calls_to(name: str, path: Path) -> list[int]:
-    tree = ast.parse(path.read_text(), filename=str(path))
-    lines = []
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Call):
-            f = node.func
-            if (isinstance(f, ast.Name) and f.id == name) or (isinstance(f, ast.Attribute) and f.attr == name):
-                lines.append(node.lineno)
-    return lines
+SCENARIO_ATTRS = {"s0", "inputs_for", "params_for", "SCENARIOS"}  # sc.s0(), scenarios.params_for, ...
+SCENARIO_NAMES = {"params_for", "SCENARIOS", "Scenario"}
 
 
-def test_only_scenarios_builds_a_board_config():
+def _called(node: ast.AST, name: str) -> bool:
+    f = node.func if isinstance(node, ast.Call) else None
+    return (isinstance(f, ast.Name) and f.id == name) or (isinstance(f, ast.Attribute) and f.attr == name)
+
+
+def _uses_a_scenario(tree: ast.AST) -> bool:
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Attribute) and (n.attr in SCENARIO_ATTRS or
+                                             (n.attr == "get" and isinstance(n.value, ast.Name)
+                                              and n.value.id == "scenarios")):
+            return True
+        if isinstance(n, ast.Name) and n.id in SCENARIO_NAMES:
+            return True
+    return False
+
+
+def _scenario_board_configs(tree: ast.AST) -> list[int]:
+    """Lines of BoardConfig(...) calls made from a scenario: in a function that uses one, or
+    taking one's state, inputs or parameters in the call itself."""
+    scopes = [n for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))]
+    lines = set()
+    for scope in [tree, *scopes]:
+        calls = [n for n in ast.walk(scope) if _called(n, "BoardConfig")]
+        whole = scope is not tree and _uses_a_scenario(scope)
+        lines |= {c.lineno for c in calls if whole or _uses_a_scenario(c)}
+    return sorted(lines)
+
+
+def test_no_board_config_is_built_from_a_scenario_by_hand():
     files = [p for top in ("host", "tests", "hil", "benchmarks") for p in (REPO / top).rglob("*.py")]
     assert len(files) > 50
-    found = {p.relative_to(REPO).as_posix(): _calls_to("BoardConfig", p) for p in files}
-    callers = {f: lines for f, lines in found.items() if lines}
-    assert callers == {"host/rfv/sil/scenarios.py": callers.get("host/rfv/sil/scenarios.py")}, callers
-    assert callers["host/rfv/sil/scenarios.py"]
+    found = {p.relative_to(REPO).as_posix(): _scenario_board_configs(ast.parse(p.read_text())) for p in files}
+    # the one place that does it is found, so the check sees the pattern ...
+    assert found.pop("host/rfv/sil/scenarios.py")
+    # ... and nothing else does it
+    by_hand = {f: lines for f, lines in found.items() if lines}
+    assert not by_hand, by_hand
+    hand = ("def f(name):\n    sc = scenarios.get(name)\n    p = scenarios.params_for(sc, None)\n"
+            "    return BoardConfig(params=p, s0=sc.s0(), seed=1)\n")
+    direct = "def g(p, s0):\n    return BoardConfig(params=p, s0=s0, seed=1)\n"
+    assert _scenario_board_configs(ast.parse(hand)) == [4] and _scenario_board_configs(ast.parse(direct)) == []
 
 
 def _samples(inputs):
