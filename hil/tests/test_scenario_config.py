@@ -124,3 +124,31 @@ def test_rfv_sil_command_line_gives_the_same_config():
     for f in ("params", "s0", "firmware", "seed", "scenario", "meta", "xbee", "substeps", "block"):
         assert getattr(cfg, f) == getattr(ref, f), f
     np.testing.assert_array_equal(_samples(cfg.body_inputs), _samples(ref.body_inputs))
+
+
+def test_scenario_inputs_reach_the_physics_child_process():
+    # lift-off has body inputs: the child process integrates the same thrust ramp (the inputs
+    # pickle), so bytes, truth and the lift-off/touch-down events equal the in-process run's
+    from rfv.sil.board import SimBoard
+
+    out = []
+    for parallel in (False, True):
+        b = SimBoard(scenarios.get("lift-off").board_config(seed=2, parallel_physics=parallel))
+        try:
+            data = b.run(0.8)
+            out.append((data, b.truth(), [(e.kind, e.t) for e in b.plant.events]))
+        finally:
+            b.close()
+    (d0, t0, e0), (d1, t1, e1) = out
+    assert [k for k, _ in e0] == ["lift-off", "touch-down"]
+    assert d1 == d0 and e1 == e0
+    np.testing.assert_array_equal(t1, t0)
+
+
+def test_inputs_that_do_not_pickle_are_refused_for_the_child_process():
+    from rfv.sil.board import SimBoard
+
+    sc = scenarios.get("yaw-kick")
+    cfg = dataclasses.replace(sc.board_config(parallel_physics=True), body_inputs=lambda t: (0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="pickle"):
+        SimBoard(cfg)

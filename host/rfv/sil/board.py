@@ -59,7 +59,7 @@ class BoardConfig:
     use_edges: bool = True
     block: int = 25  # periods integrated ahead at once (1 in real time for the lowest latency)
     parallel_physics: bool = False  # integrate the plant in a child process (rfv.sil.physics_worker)
-    scenario: str | None = None  # scenario whose inputs the child process rebuilds (body_inputs is not picklable)
+    scenario: str | None = None  # name of the scenario this was made from (Scenario.board_config)
     tickfile: object = None  # path: record every core call (rfv.firmware.tickfile)
     meta: dict = field(default_factory=dict)
 
@@ -116,11 +116,9 @@ class SimBoard:
         self._enc_plans = None
         self._t_planned = 0.0
         self.worker = None
-        if cfg.parallel_physics and cfg.body_inputs is not None and cfg.scenario is None:
-            raise ValueError("parallel_physics with inputs needs the scenario name (inputs are rebuilt in the child)")
         if cfg.parallel_physics:
             from rfv.sil.physics_worker import PhysicsWorker
-            self.worker = PhysicsWorker(p, cfg.s0, cfg.scenario, self.period, cfg.substeps, self.block)
+            self.worker = PhysicsWorker(p, cfg.s0, cfg.body_inputs, self.period, cfg.substeps, self.block)
         self.n = 0  # ticks done
         self.truth_rows: list[np.ndarray] = []  # truth at every tick (TRUTH_COLUMNS)
         self.keep_truth = True

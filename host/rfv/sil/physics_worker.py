@@ -4,7 +4,7 @@ on the other (lockstep only; the result is identical to the in-process plant, wh
 checks, because the physics is open loop: nothing the firmware does acts on it).
 
 The child (``multiprocessing`` spawn context, so no state of the parent is shared) rebuilds the
-plant from picklable parts (parameters, initial state, scenario name for the inputs) and sends
+plant from picklable parts (parameters, initial state, the body-input function) and sends
 blocks of truth rows through a pipe; the pipe's buffer bounds how far it runs ahead.
 """
 
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing as mp
+import pickle
 
 import numpy as np
 
@@ -20,13 +21,10 @@ from rfv.sil.plant import TRUTH_COLUMNS, ModeEvent, Plant
 NCOL = len(TRUTH_COLUMNS)
 
 
-def _child(conn, params: dict, s0, scenario, period, substeps, block):
-    from rfv.sil import scenarios
+def _child(conn, params: dict, s0, inputs, period, substeps, block):
     from rfv.model.params import Params
 
-    p = Params(**params)
-    inputs = scenarios.get(scenario).inputs_for(p) if scenario else None
-    plant = Plant(p, s0, inputs, period_s=period, substeps=substeps)
+    plant = Plant(Params(**params), s0, inputs, period_s=period, substeps=substeps)
     last = None
     n_events = 0
     try:
@@ -45,10 +43,16 @@ def _child(conn, params: dict, s0, scenario, period, substeps, block):
 
 
 class PhysicsWorker:
-    def __init__(self, params, s0, scenario: str | None, period: float, substeps: int, block: int):
+    def __init__(self, params, s0, inputs, period: float, substeps: int, block: int):
+        """``inputs``: t -> (FzB, MxB, MyB, MzB) or None; it is sent to the child, so it must
+        pickle (a module-level function, or a functools.partial of one, as Scenario.inputs_for gives)."""
+        try:
+            pickle.dumps(inputs)
+        except Exception as e:  # pickle raises PicklingError, AttributeError or TypeError
+            raise ValueError(f"parallel_physics needs body inputs that pickle ({e})") from None
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=False)
-        self.proc = ctx.Process(target=_child, args=(child, dataclasses.asdict(params), list(s0), scenario,
+        self.proc = ctx.Process(target=_child, args=(child, dataclasses.asdict(params), list(s0), inputs,
                                                      period, substeps, block), daemon=True)
         self.proc.start()
         child.close()

@@ -19,12 +19,12 @@ Each scenario's initial conditions may be overridden with the ``rfv sim`` option
 
 :meth:`Scenario.board_config` is the one place where a scenario becomes the simulated board's
 :class:`rfv.sil.board.BoardConfig`: its parameters, initial state, body inputs (computed for the
-parameters actually used), firmware overrides and name (which the physics child process needs
-to rebuild the inputs) always go together.
+parameters actually used), firmware overrides and name always go together.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -54,12 +54,13 @@ class Scenario:
         return [0.0, 0.0, v["sigma0"], v["alpha0"], 0.0, 0.0, v["v0"], v["sigma_dot0"], v["alpha_dot0"]]
 
     def inputs_for(self, params):
-        """t -> (FzB, MxB, MyB, MzB) for these parameters, or None (zero inputs)."""
+        """t -> (FzB, MxB, MyB, MzB) for these parameters, or None (zero inputs). The scenarios'
+        input functions are module-level, so the result pickles (the physics child process of
+        ``parallel_physics`` receives it)."""
         if self.body_inputs is None:
             return None
         weight = (params.mB + 2 * params.mW) * params.g
-        f = self.body_inputs
-        return lambda t: f(t, weight)
+        return functools.partial(self.body_inputs, weight=weight)
 
     def board_config(self, params: str | Params | None = None, *, initial: dict | None = None,
                      firmware: dict | None = None, meta: dict | None = None, **board) -> BoardConfig:
