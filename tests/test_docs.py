@@ -5,8 +5,8 @@
 * Code and docs carry no project history (team roles, issue numbers, commit hashes): that is
   what git log is for.
 * docs/conventions.md: its parameter table has exactly the keys of rfv.model.params, and the
-  default VN-100 mounting and the NED -> I change it states are those of the firmware's default
-  configuration and of the simulated sensor.
+  default VN-100 mounting and the NED -> I change it states are those of the firmware (default
+  configuration, estimator) and of the simulated sensor.
 """
 
 from __future__ import annotations
@@ -89,3 +89,8 @@ def test_stated_mounting_and_ned_change_match_the_code():
     assert init, "default mounting initializer not found in config.cpp"
     firmware = np.array([float(v.strip().rstrip("f")) for v in init.group(1).split(",")]).reshape(3, 3)
     np.testing.assert_array_equal(firmware, M)
+    est = (REPO / "firmware" / "core" / "src" / "estimator.cpp").read_text()
+    t = re.search(r"Mat3 enu_from_ned\(\) \{ return Mat3\{(\{\{[^;]*\}\})\}; \}", est)
+    assert t, "enu_from_ned() not found in estimator.cpp"
+    rows = ast.literal_eval(t.group(1).replace("{", "[").replace("}", "]"))
+    np.testing.assert_array_equal(np.array(rows, dtype=float), _matrix("T"))
