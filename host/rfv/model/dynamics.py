@@ -12,9 +12,9 @@ State (SI, radians)::
 
 x, y: position of the axle midpoint b in I [m]; yF_dot: forward speed of b along y_F [m/s].
 Everything is plain ``math`` on floats: the simulated board evaluates the equations ~1e5 times per
-second. They are written out once, in :func:`_make_terms`: the function it returns closes over the
-parameter-only sub-expressions (:class:`RollingConstants`), built once per Params value and
-memoised (:func:`rolling_terms`, :func:`rolling_constants`); :func:`rhs`, :func:`wheel_rates`,
+second. They are written out once, in :func:`rolling_equations`, on the parameter-only
+sub-expressions (:class:`RollingConstants`), built once per Params value and memoised
+(:func:`rolling_terms` binds them, :func:`rolling_constants`); :func:`rhs`, :func:`wheel_rates`,
 :func:`normal_force`, :func:`reduced_mass`, :func:`energy`, :func:`constraint_forces` and
 ``simulate.rk4_step``/``rk4_steps`` all evaluate it.
 
@@ -135,58 +135,66 @@ def rolling_terms(p: Params):
 
 
 def _make_terms(c: RollingConstants):
-    """THE rolling equations, written out once: everything else in this module and
-    ``simulate.rk4_step``/``rk4_steps`` evaluate them through the function returned here, which
-    closes over the constants c (plain math on floats, no allocation but the result tuple).
-
-    terms(sigma, alpha, v, ds, da, FyF, MxF, MzF, FzB): sigma, alpha [rad]; v = yF_dot [m/s];
-    ds = sigma_dot, da = alpha_dot [rad/s]; the F-frame inputs [N, N m] (MyF does not enter, see
-    Inputs). Returns (x_dot, y_dot [m/s], theta1_dot, theta2_dot [rad/s], yF_ddot [m/s^2],
-    sigma_ddot, alpha_ddot [rad/s^2], F_N [N] per wheel (Eq. 37), M1, M2 [N m] wheel moments
-    about x_B (Eqs. 35-39), J_sigma [kg m^2], k [kg m] (Eq. 53)).
-    """
-    R, L, W, muR, mu_visc, rr_eps, CD, mBh, m_y, J0, Iy, Iz, Ix, dI, mBgh = c
+    """``terms(sigma, alpha, v, ds, da, FyF=0, MxF=0, MzF=0, FzB=0)``: :func:`rolling_equations`
+    with the constants c bound (everything else in this module and ``simulate.rk4_step``/
+    ``rk4_steps`` evaluate the equations through it)."""
+    eqs = rolling_equations
 
     def terms(sigma: float, alpha: float, v: float, ds: float, da: float,
               FyF: float = 0.0, MxF: float = 0.0, MzF: float = 0.0, FzB: float = 0.0) -> tuple:
-        sa, ca = sin(alpha), cos(alpha)
-        s2a = 2.0 * sa * ca
-
-        FN = (W - FzB * ca) * 0.5                         # Eq. 37: ((mB + 2 mW) g - FzB cos alpha) / 2, >= 0
-        if FN < 0.0:
-            FN = 0.0
-        v1 = v + L * ds                                   # forward speed of wheel 1's centre [m/s]
-        v2 = v - L * ds                                   # forward speed of wheel 2's centre [m/s]
-        th1 = -v1 / R - da                                # Eq. 63 (rows 2-3 of Eq. 28):
-        th2 = -v2 / R - da                                #   yF_dot = -R (alpha_dot + theta_p_dot) -/+ L sigma_dot
-        k_rr = muR * FN                                   # Eq. 36: |M_rr,p| = mu_rr R F_Np
-        # Eqs. 35-39: rolling resistance opposes the wheel's rolling (spin rate -v_p/R), sign smoothed
-        # by tanh (Eq. 36), plus bearing damping -mu_visc theta_p_dot (Eq. 39): moments about x_B [N m]
-        M1 = k_rr * tanh(v1 / rr_eps) - mu_visc * th1
-        M2 = k_rr * tanh(v2 / rr_eps) - mu_visc * th2
-
-        # Eq. 52: dissipation terms (generalised nonconservative forces on yF, sigma, alpha)
-        D_y = -CD * abs(v) * v - (M1 + M2) / R            # Eq. 41 drag + wheel moments through Eq. 28
-        D_sigma = -L * (M1 - M2) / R                      # differential wheel moments yaw the vehicle
-        D_alpha = mu_visc * (th1 + th2)                   # bearing reaction on B (Eq. 38)
-
-        mhs = mBh * sa
-        J_s = Iy * sa * sa + Iz * ca * ca + J0            # Eq. 53: yaw inertia J_sigma(alpha)
-        k = mBh * ca                                      # Eq. 53: yF <-> alpha coupling mB h cos(alpha)
-
-        f_y = FyF - mhs * (da * da + ds * ds) + D_y                       # Eq. 54 numerator terms
-        f_s = MzF + dI * s2a * da * ds + mhs * ds * v + D_sigma          # Eq. 55
-        f_a = MxF + mBgh * sa - 0.5 * dI * s2a * ds * ds + D_alpha       # Eq. 56
-
-        det = m_y * Ix - k * k                            # Eq. 53: determinant of the yF/alpha block
-        return (-sin(sigma) * v, cos(sigma) * v,          # Eq. 27: d(r_ib)/dt = C_FI^T [0, yF_dot, 0]
-                th1, th2,
-                (Ix * f_y + k * f_a) / det,               # Eq. 54
-                f_s / J_s,                                # Eq. 55
-                (m_y * f_a + k * f_y) / det,              # Eq. 56
-                FN, M1, M2, J_s, k)
+        return eqs(c, sigma, alpha, v, ds, da, FyF, MxF, MzF, FzB)
 
     return terms
+
+
+def rolling_equations(c, sigma: float, alpha: float, v: float, ds: float, da: float,
+                      FyF: float, MxF: float, MzF: float, FzB: float) -> tuple:
+    """THE rolling equations, written out once, on the constants c (a :class:`RollingConstants`
+    or any 15-tuple in its order). Plain arithmetic and ``math`` on floats, so that the same
+    function is also compiled as it stands for the batch simulator (``rfv.model.fast``, numba).
+
+    sigma, alpha [rad]; v = yF_dot [m/s]; ds = sigma_dot, da = alpha_dot [rad/s]; the F-frame
+    inputs [N, N m] (MyF does not enter, see Inputs). Returns (x_dot, y_dot [m/s], theta1_dot,
+    theta2_dot [rad/s], yF_ddot [m/s^2], sigma_ddot, alpha_ddot [rad/s^2], F_N [N] per wheel
+    (Eq. 37), M1, M2 [N m] wheel moments about x_B (Eqs. 35-39), J_sigma [kg m^2], k [kg m] (Eq. 53)).
+    """
+    R, L, W, muR, mu_visc, rr_eps, CD, mBh, m_y, J0, Iy, Iz, Ix, dI, mBgh = c
+    sa, ca = sin(alpha), cos(alpha)
+    s2a = 2.0 * sa * ca
+
+    FN = (W - FzB * ca) * 0.5                         # Eq. 37: ((mB + 2 mW) g - FzB cos alpha) / 2, >= 0
+    if FN < 0.0:
+        FN = 0.0
+    v1 = v + L * ds                                   # forward speed of wheel 1's centre [m/s]
+    v2 = v - L * ds                                   # forward speed of wheel 2's centre [m/s]
+    th1 = -v1 / R - da                                # Eq. 63 (rows 2-3 of Eq. 28):
+    th2 = -v2 / R - da                                #   yF_dot = -R (alpha_dot + theta_p_dot) -/+ L sigma_dot
+    k_rr = muR * FN                                   # Eq. 36: |M_rr,p| = mu_rr R F_Np
+    # Eqs. 35-39: rolling resistance opposes the wheel's rolling (spin rate -v_p/R), sign smoothed
+    # by tanh (Eq. 36), plus bearing damping -mu_visc theta_p_dot (Eq. 39): moments about x_B [N m]
+    M1 = k_rr * tanh(v1 / rr_eps) - mu_visc * th1
+    M2 = k_rr * tanh(v2 / rr_eps) - mu_visc * th2
+
+    # Eq. 52: dissipation terms (generalised nonconservative forces on yF, sigma, alpha)
+    D_y = -CD * abs(v) * v - (M1 + M2) / R            # Eq. 41 drag + wheel moments through Eq. 28
+    D_sigma = -L * (M1 - M2) / R                      # differential wheel moments yaw the vehicle
+    D_alpha = mu_visc * (th1 + th2)                   # bearing reaction on B (Eq. 38)
+
+    mhs = mBh * sa
+    J_s = Iy * sa * sa + Iz * ca * ca + J0            # Eq. 53: yaw inertia J_sigma(alpha)
+    k = mBh * ca                                      # Eq. 53: yF <-> alpha coupling mB h cos(alpha)
+
+    f_y = FyF - mhs * (da * da + ds * ds) + D_y                       # Eq. 54 numerator terms
+    f_s = MzF + dI * s2a * da * ds + mhs * ds * v + D_sigma          # Eq. 55
+    f_a = MxF + mBgh * sa - 0.5 * dI * s2a * ds * ds + D_alpha       # Eq. 56
+
+    det = m_y * Ix - k * k                            # Eq. 53: determinant of the yF/alpha block
+    return (-sin(sigma) * v, cos(sigma) * v,          # Eq. 27: d(r_ib)/dt = C_FI^T [0, yF_dot, 0]
+            th1, th2,
+            (Ix * f_y + k * f_a) / det,               # Eq. 54
+            f_s / J_s,                                # Eq. 55
+            (m_y * f_a + k * f_y) / det,              # Eq. 56
+            FN, M1, M2, J_s, k)
 
 
 def _terms(s, p: Params, u: Inputs | None) -> tuple:

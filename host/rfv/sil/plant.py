@@ -2,8 +2,9 @@
 case, integrated with fixed-step RK4 sub-steps inside each 2 ms period.
 
 * Rolling: ``rfv.model.simulate.rk4_step`` on ``rfv.model.dynamics.rhs`` (Eqs. 27, 54-56, 63);
-  for blocks of rolling with zero inputs ``rfv.model.simulate.rk4_steps`` (the same floats as
-  repeated ``rk4_step``, tested), which also gives the Eq. 63 wheel rates at every node.
+  for blocks of rolling with zero inputs the compiled ``rfv.model.fast.rk4_nodes`` (the same
+  closed form compiled; the same floats as repeated ``rk4_step``, tested), which also gives the
+  Eq. 63 wheel rates at every node.
 * Lift-off: when ``dynamics.normal_force`` (Eq. 37) is zero at the start of a sub-step the state
   is handed to ``rfv.model.airborne`` (free rigid body) until the lowest wheel point reaches the
   ground while descending; ``airborne.touchdown`` (plastic impact) gives the rolling state back.
@@ -33,7 +34,8 @@ import numpy as np
 from rfv.model import airborne
 from rfv.model.dynamics import Inputs, inputs_from_body, wheel_rates
 from rfv.model.params import Params
-from rfv.model.simulate import rk4_step, rk4_steps
+from rfv.model import fast
+from rfv.model.simulate import rk4_step
 
 #: Truth columns: those of ``rfv sim`` (SimResult.write_csv) first, then the extra ones.
 SIM_COLUMNS = ("t", "x", "y", "sigma", "alpha", "theta1", "theta2", "yF_dot", "sigma_dot", "alpha_dot")
@@ -129,24 +131,29 @@ class Plant:
                 out.append(rows)
             return out
         dt, S, R = self.dt, self.substeps, self.p.R
-        t = self.t
+        m = n * S
         last = first_row if first_row is not None else self.row()
-        states, rates = rk4_steps(self.s, dt, self.p, n * S, None, with_rates=True)
-        sin, cos = math.sin, math.cos
-        it = iter(zip(states, rates))
-        for _ in range(n):
-            rows = [last]
-            for _, (s, r) in zip(range(S), it):
-                t = t + dt
-                x, y, sigma, alpha, th1, th2, v, ds, da = s
-                sa, ca = sin(alpha), cos(alpha)
-                rows.append([t, x, y, sigma, alpha, th1, th2, v, ds, da, R, 0.0, 0.0,
-                             r[4], r[5],  # Eq. 63 wheel rates at the node (rhs = wheel_rates)
-                             da, ds * sa, ds * ca, 1.0])
-            out.append(rows)
-            last = rows[-1]
-        self.s, self.t = states[-1], t
-        self.n += n * S
+        states, rates, trig = fast.rk4_nodes(self.p, self.s, dt, m)
+        # node times by repeated addition, as advance() steps them (cumsum adds in order)
+        t_nodes = np.cumsum(np.concatenate([[self.t], np.full(m, dt)]))[1:]
+        rows = np.empty((m, len(TRUTH_COLUMNS)))
+        rows[:, 0] = t_nodes
+        rows[:, 1:10] = states
+        rows[:, 10] = R
+        rows[:, 11:13] = 0.0
+        rows[:, 13:15] = rates[:, 4:6]  # Eq. 63 wheel rates at the node (rhs = wheel_rates)
+        rows[:, 15] = states[:, 8]
+        rows[:, 16] = states[:, 7] * trig[:, 0]
+        rows[:, 17] = states[:, 7] * trig[:, 1]
+        rows[:, 18] = 1.0
+        flat = rows.tolist()
+        out = []
+        for i in range(n):
+            block = [last] + flat[i * S:(i + 1) * S]
+            out.append(block)
+            last = block[-1]
+        self.s, self.t = flat[-1][1:10], flat[-1][0]
+        self.n += m
         return out
 
     def advance(self, first_row: list | None = None) -> list[list[float]]:

@@ -1,0 +1,37 @@
+"""Simulated-board captures for the identification tests and benchmarks: the real firmware
+stream of rfv.sil (sensor noise on) written to raw byte files, as `rfv sil --out` does, and
+start parameter sets 30-50 % off set1."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rfv.identify.fit import DEFAULT_FIT
+from rfv.model.params import KEYS, load_params
+from rfv.sil.board import BoardConfig, SimBoard
+
+RECOVERY_SEEDS = (11, 12)
+YAW_KICK = dict(sigma_dot0=5.0, alpha0=0.5, alpha_dot0=2.0)  # the yaw-kick scenario's state
+
+
+def make_capture(path, seed: int, duration: float, sigma_dot0: float, alpha0: float, alpha_dot0: float,
+                 params=None, **cfg):
+    p = load_params("set1") if params is None else params
+    s0 = [0.0, 0.0, 0.0, alpha0, 0.0, 0.0, 0.0, sigma_dot0, alpha_dot0]
+    b = SimBoard(BoardConfig(params=p, s0=s0, seed=seed, **cfg))
+    b.keep_truth = False
+    try:
+        data = b.run(duration) + b.flush_radio()
+    finally:
+        b.close()
+    path.write_bytes(data)
+    return path
+
+
+def start_params(seed: int):
+    """set1 with every default-fitted parameter 30-50 % off (random direction), as a TOML text."""
+    truth = load_params("set1")
+    rng = np.random.default_rng(seed)
+    changes = {k: float(getattr(truth, k) * (1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.3, 0.5))) for k in DEFAULT_FIT}
+    start = truth.replace(**changes)
+    return start, "".join(f"{k} = {getattr(start, k)!r}\n" for k in KEYS)
