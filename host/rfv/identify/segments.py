@@ -155,7 +155,7 @@ def segments_of(tel: np.ndarray, source: str, min_segment_s: float = MIN_SEGMENT
 
 def load_segments(path: str | Path, min_segment_s: float = MIN_SEGMENT_S) -> list[Segment]:
     """Segments of a capture file (MCAP or raw bytes, as rfv validate reads)."""
-    from rfv.validate.compare import load_telemetry
+    from rfv.capture.telemetry import load_telemetry
 
     tel, _ = load_telemetry(path)
     return segments_of(tel, str(path), min_segment_s)

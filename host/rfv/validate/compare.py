@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import butter, filtfilt
 
+from rfv.capture.telemetry import MCAP_MAGIC, load_telemetry  # noqa: F401 (part of this module's API)
 from rfv.errors import RfvError
 
 SIGNALS = (("sigma", "rad"), ("alpha", "rad"), ("theta1", "rad"), ("theta2", "rad"),
            ("sigma_dot", "rad/s"), ("alpha_dot", "rad/s"), ("yF_dot", "m/s"))
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass
@@ -47,31 +47,6 @@ class Comparison:
     samples: int
     seq_gaps: int
     extra: dict = field(default_factory=dict)
-
-
-def load_telemetry(path: str | Path):
-    """Telemetry table (rfv.protocol.table.TELEMETRY_COLUMNS) and the decode result of an MCAP
-    capture (host/rfv/capture) or a raw byte file (as `rfv decode` reads)."""
-    path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            head = f.read(len(MCAP_MAGIC))
-    except IsADirectoryError:
-        raise RfvError(f"{path}: is a directory, not a capture") from None
-    except OSError as exc:
-        raise RfvError(f"cannot read {path}: {exc.strerror or exc}") from None
-    if head == MCAP_MAGIC:
-        from rfv.capture.analysis import decode_capture
-        from rfv.capture.reader import read_capture
-
-        res = decode_capture(read_capture(str(path)))
-    else:
-        from rfv.protocol.bulk import decode_bytes
-
-        res = decode_bytes(path.read_bytes())
-    if len(res.telemetry) < 50:
-        raise RfvError(f"{path}: only {len(res.telemetry)} telemetry samples decoded; need at least 50")
-    return res.telemetry, res
 
 
 def lowpass(x: np.ndarray, fs: float, cutoff_hz: float) -> np.ndarray:
