@@ -8,7 +8,8 @@ import numpy as np
 
 from rfv.identify.fit import DEFAULT_FIT
 from rfv.model.params import KEYS, load_params
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil import scenarios
+from rfv.sil.board import SimBoard
 
 RECOVERY_SEEDS = (11, 12)
 YAW_KICK = dict(sigma_dot0=5.0, alpha0=0.5, alpha_dot0=2.0)  # the yaw-kick scenario's state
@@ -16,9 +17,9 @@ YAW_KICK = dict(sigma_dot0=5.0, alpha0=0.5, alpha_dot0=2.0)  # the yaw-kick scen
 
 def make_capture(path, seed: int, duration: float, sigma_dot0: float, alpha0: float, alpha_dot0: float,
                  params=None, **cfg):
-    p = load_params("set1") if params is None else params
-    s0 = [0.0, 0.0, 0.0, alpha0, 0.0, 0.0, 0.0, sigma_dot0, alpha_dot0]
-    b = SimBoard(BoardConfig(params=p, s0=s0, seed=seed, **cfg))
+    """The yaw-kick scenario (free decay, set1 unless params) from the given initial state."""
+    initial = dict(sigma0=0.0, v0=0.0, sigma_dot0=sigma_dot0, alpha0=alpha0, alpha_dot0=alpha_dot0)
+    b = SimBoard(scenarios.get("yaw-kick").board_config(params, initial=initial, seed=seed, **cfg))
     b.keep_truth = False
     try:
         data = b.run(duration) + b.flush_radio()
