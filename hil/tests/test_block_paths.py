@@ -79,16 +79,17 @@ def test_board_block_path_equals_tick_by_tick_reference(kw):
 
 @pytest.mark.parametrize("substeps", [1, 2])
 def test_plant_advance_many_equals_advance(substeps):
-    """Plant.advance_many (zero-input rolling: one rfv.model.simulate.rk4_steps block, wheel rates
-    from its rates) gives the rows of period-by-period Plant.advance (rk4_step one sub-step at a
-    time, dynamics.wheel_rates), float for float."""
+    """Plant.advance_many (zero-input rolling: one compiled rfv.model.fast.rk4_nodes block, or
+    simulate.rk4_steps for a short one, wheel rates from its rates) gives the rows of
+    period-by-period Plant.advance (rk4_step one sub-step at a time, dynamics.wheel_rates), float
+    for float."""
     from rfv.sil import scenarios
     from rfv.sil.plant import Plant
     sc = scenarios.get("yaw-kick")
     p = scenarios.params_for(sc, None)
     a = Plant(p, sc.s0(), None, substeps=substeps)
     b = Plant(p, sc.s0(), None, substeps=substeps)
-    many = a.advance_many(60) + a.advance_many(40, None)
+    many = a.advance_many(57) + a.advance_many(3) + a.advance_many(40, None)  # compiled, Python, compiled
     one, last = [], None
     for _ in range(100):
         one.append(b.advance(last))

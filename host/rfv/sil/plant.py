@@ -35,12 +35,16 @@ from rfv.model import airborne
 from rfv.model.dynamics import Inputs, inputs_from_body, wheel_rates
 from rfv.model.params import Params
 from rfv.model import fast
-from rfv.model.simulate import rk4_step
+from rfv.model.simulate import rk4_step, rk4_steps
 
 #: Truth columns: those of ``rfv sim`` (SimResult.write_csv) first, then the extra ones.
 SIM_COLUMNS = ("t", "x", "y", "sigma", "alpha", "theta1", "theta2", "yF_dot", "sigma_dot", "alpha_dot")
 EXTRA_COLUMNS = ("z", "gamma", "gamma_dot", "theta1_dot", "theta2_dot", "wx", "wy", "wz", "contact")
 TRUTH_COLUMNS = SIM_COLUMNS + EXTRA_COLUMNS
+
+#: Blocks of fewer RK4 steps take the Python rk4_steps (the same floats, tested) instead of the
+#: compiled one, whose per-call setup costs more than a few steps.
+FAST_MIN_STEPS = 16
 
 BodyInputs = Callable[[float], tuple[float, float, float, float]]
 
@@ -133,7 +137,12 @@ class Plant:
         dt, S, R = self.dt, self.substeps, self.p.R
         m = n * S
         last = first_row if first_row is not None else self.row()
-        states, rates, trig = fast.rk4_nodes(self.p, self.s, dt, m)
+        if m < FAST_MIN_STEPS:  # a short block (real time): the Python steps cost less than the call
+            st, ra = rk4_steps(self.s, dt, self.p, m, None, with_rates=True)
+            states, rates = np.array(st), np.array(ra)
+            trig = np.array([(math.sin(x[3]), math.cos(x[3])) for x in st])
+        else:
+            states, rates, trig = fast.rk4_nodes(self.p, self.s, dt, m)
         # node times by repeated addition, as advance() steps them (cumsum adds in order)
         t_nodes = np.cumsum(np.concatenate([[self.t], np.full(m, dt)]))[1:]
         rows = np.empty((m, len(TRUTH_COLUMNS)))
