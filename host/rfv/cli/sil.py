@@ -12,6 +12,7 @@ import sys
 
 from rfv.cli._paths import output_file
 from rfv.errors import RfvError
+from rfv.sil.air import DEFAULT_RADIO, PROFILE_NAMES
 
 IC_OPTIONS = (("--sigma0", "sigma0", "yaw sigma [rad]"), ("--sigma-dot0", "sigma_dot0", "yaw rate [rad/s]"),
               ("--alpha0", "alpha0", "pitch alpha [rad]"), ("--alpha-dot0", "alpha_dot0", "pitch rate [rad/s]"),
@@ -37,6 +38,9 @@ def register(subparsers) -> None:
                    help="simulated time [s] (default: the scenario's; 0: until interrupted)")
     p.add_argument("--xbee", choices=("transparent", "api"), default="transparent",
                    help="firmware XBee mode; api: the laptop XBee delivers 0x90 receive frames (default transparent)")
+    p.add_argument("--radio", choices=PROFILE_NAMES, default=DEFAULT_RADIO, metavar="PROFILE",
+                   help="air link between the XBees: " + ", ".join(PROFILE_NAMES) +
+                        f" (default {DEFAULT_RADIO}; docs/sil.md, Radio profiles)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed of sensor noise and faults (default 0)")
     p.add_argument("--out", metavar="FILE", help="write the byte stream to FILE instead of a pseudo-terminal")
     p.add_argument("--truth", metavar="FILE.csv", help="write the simulated truth (rfv sim's columns, then z gamma ...)")
@@ -63,7 +67,7 @@ def board_config_from_args(args):
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
     cfg = BoardConfig(params=p, s0=sc.s0(**ics), body_inputs=sc.inputs_for(p), seed=args.seed,
-                      substeps=args.substeps, xbee=args.xbee, firmware=dict(sc.firmware),
+                      substeps=args.substeps, xbee=args.xbee, radio=args.radio, firmware=dict(sc.firmware),
                       tickfile=args.tickfile, meta={"scenario": sc.name, "params": args.params or sc.params},
                       scenario=sc.name, block=1 if args.realtime else 25)
     duration = sc.duration if args.duration is None else args.duration
@@ -99,7 +103,7 @@ def run(args) -> int:
     sink = runner.FileSink(args.out) if args.out else runner.PtySink()
     print(sink.path, flush=True)
     mode = "real time" if args.realtime else "lockstep"
-    print(f"rfv sil: scenario {args.scenario}, {mode}, xbee {args.xbee}, seed {args.seed}, "
+    print(f"rfv sil: scenario {args.scenario}, {mode}, xbee {args.xbee}, radio {args.radio}, seed {args.seed}, "
           f"{'until interrupted' if duration == 0 else f'{duration:g} s'}", file=sys.stderr, flush=True)
     try:
         if not args.realtime and not args.out:
@@ -119,4 +123,9 @@ def run(args) -> int:
     print(f"rfv sil: firmware: ins_state {st['ins_state']}, {st['telemetry_sent']} telemetry frames, "
           f"{st['ins_crc_errors']} VN-100 CRC errors, {st['encoder_glitches']} encoder glitches, "
           f"{st['tx_drops']} TX drops", file=sys.stderr)
+    m = board.radio.module
+    if m is not None and board.t > 0:
+        print(f"rfv sil: radio {args.radio}: {m.packets} RF packets, air busy {100 * m.utilisation(board.t):.1f} %, "
+              f"{m.bytes_dropped} bytes dropped in the XBee, {m.status_failed} failed transmit statuses, "
+              f"CTS held the UART in {board.cts_waits} periods", file=sys.stderr)
     return 0 if rep is not None else 130

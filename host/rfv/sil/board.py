@@ -11,7 +11,10 @@ Per period [t_{n-1}, t_n] (board time, s; the core sees now_us = round(t * 1e6))
 3. host bytes received from the port go through the XBee pair to ``feed_radio``;
 4. the encoders are latched at t_n (counter and edge capture) and ``tick(now_us, ...)`` runs;
 5. the radio UART takes at most ``radio_baud / 10 * period`` bytes per period from the core's TX
-   queue (the rest waits, as in the UART's DMA queue), through the XBee pair to the port.
+   queue (the rest waits, as in the UART's DMA queue), through the XBee pair to the port. With
+   a real radio profile (``radio``, rfv.sil.air) and ``honour_cts`` the UART also stops where
+   the board XBee de-asserts CTS (the NUCLEO's USART2 with CR3.CTSE does the same in hardware),
+   so the core's queue backs up and counts its own drops.
 
 Everything is seeded, and nothing reads a clock, so a run is a pure function of its
 configuration (lockstep determinism); real-time pacing is done by the caller (rfv.sil.runner).
@@ -33,6 +36,7 @@ from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Sim
 from rfv.model.params import Params
 
 PERIOD_S = 0.002
+XBEE_MODES = {"transparent": 0, "api": 1, "api-escaped": 2}  # firmware rfv_config.xbee_mode
 
 
 @dataclass
@@ -44,7 +48,9 @@ class BoardConfig:
     body_inputs: Callable | None = None  # t -> (FzB, MxB, MyB, MzB)
     seed: int = 0
     substeps: int = 1  # RK4 steps per period (see rfv.sil.plant: 1 = 2 ms is accurate; more is slower)
-    xbee: str = "transparent"  # firmware xbee_mode: "transparent" | "api"
+    xbee: str = "transparent"  # firmware xbee_mode: "transparent" | "api" | "api-escaped" (AP=2)
+    radio: str = "ideal"  # air model: "ideal" or a profile of rfv.sil.air (802.15.4, zigbee, ...)
+    honour_cts: bool = True  # the board UART stops while the board XBee de-asserts CTS
     laptop_api: bool | None = None  # laptop XBee in API mode (default: same as xbee == "api")
     firmware: dict = field(default_factory=dict)  # rfv_config overrides (rfv.firmware.core.make_config)
     mounting: object = None  # physical VN-100 mounting M (default: the firmware's configured one)
@@ -74,8 +80,9 @@ class SimBoard:
 
         self.cfg = cfg
         p = cfg.params
-        fw = {"wheel_radius": p.R, "half_track": p.L,
-              "xbee_mode": 1 if cfg.xbee == "api" else 0}
+        if cfg.xbee not in XBEE_MODES:
+            raise ValueError(f"xbee must be one of {', '.join(XBEE_MODES)}, got {cfg.xbee!r}")
+        fw = {"wheel_radius": p.R, "half_track": p.L, "xbee_mode": XBEE_MODES[cfg.xbee]}
         fw.update(cfg.firmware)
         self.fw_config = make_config(**fw)
         self.period = self.fw_config.period_us * 1e-6
@@ -101,11 +108,14 @@ class SimBoard:
                     QuadratureEncoder(cpr, self.fw_config.enc2_dir, cfg.encoder_offsets[1])]
         for wheel, t, counts, spike in cfg.glitches:
             self.enc[wheel - 1].inject_glitch(t, counts, spike, self.period)
-        laptop_api = (cfg.xbee == "api") if cfg.laptop_api is None else cfg.laptop_api
-        self.radio = XbeePair(firmware_api=cfg.xbee == "api", laptop_api=laptop_api, seed=cfg.seed,
-                              rf_packet_max=cfg.rf_packet_max, split_probability=cfg.split_probability,
-                              faults=cfg.link_faults)
+        api = cfg.xbee != "transparent"
+        laptop_api = api if cfg.laptop_api is None else cfg.laptop_api
         self.radio_bytes_per_tick = self.fw_config.radio_baud / 10.0 * self.period
+        self.radio = XbeePair(firmware_api=api, laptop_api=laptop_api, seed=cfg.seed,
+                              rf_packet_max=cfg.rf_packet_max, split_probability=cfg.split_probability,
+                              faults=cfg.link_faults, profile=cfg.radio, escaped=cfg.xbee == "api-escaped",
+                              uart_bytes_per_period=self.radio_bytes_per_tick)
+        self.cts_waits = 0  # periods in which CTS held the UART back
         self._radio_credit = 0.0
         self._boot_t = 0.0  # board time [s] of the MCU's boot (the core's clock starts there)
         self._host_in = bytearray()
@@ -227,6 +237,11 @@ class SimBoard:
         edges = (e1, e2) if self.cfg.use_edges else None
         self._radio_credit += self.radio_bytes_per_tick
         n_take = int(self._radio_credit)
+        if self.cfg.honour_cts:
+            room = self.radio.cts_room()
+            if room is not None and room < n_take:
+                n_take = room
+                self.cts_waits += 1
         if self.writer is None and not self.tick_by_tick:
             # one C call for the period (rfv_board_period: the same core calls, in the order below)
             tx, out = core.period([(int((tc - boot) * 1e6 + 0.5), data) for tc, data in chunks], rx,
@@ -263,7 +278,18 @@ class SimBoard:
     def flush_radio(self) -> bytes:
         """Port bytes of what the core had queued for its radio UART after the last tick: the
         UART goes on sending it after the run ends (call once, at the end of a run)."""
-        return self.radio.board_to_laptop(self.core.take_radio_tx(), self.t)
+        if self.radio.module is None:
+            return self.radio.board_to_laptop(self.core.take_radio_tx(), self.t)
+        out, t = bytearray(), self.t
+        for _ in range(100000):  # the UART and the module, period by period, until both are empty
+            t += self.period
+            room = self.radio.cts_room() if self.cfg.honour_cts else None
+            n = int(self.radio_bytes_per_tick) if room is None else min(room, int(self.radio_bytes_per_tick))
+            data = self.core.take_radio_tx(n) if n else b""
+            out += self.radio.board_to_laptop(data, t)
+            if n and len(data) < n and self.radio.module.fill == 0:  # the core's queue is empty
+                break
+        return bytes(out + self.radio.flush_module(t))
 
     def truth(self) -> np.ndarray:
         """Truth rows at t = 0 and at every tick (TRUTH_COLUMNS)."""

@@ -22,6 +22,13 @@ Host -> board: bytes the host writes to the port are, with ``laptop_api``, 0x10 
 requests (their RF data is sent), else plain bytes; on the board side they reach the
 firmware's radio RX as plain bytes (transparent) or as 0x90 receive frames (API mode).
 
+Air (``profile``): ``"ideal"`` (the default of this class) delivers every UART burst at once, as
+described above. Any other profile of rfv.sil.air (``802.15.4``, ``zigbee``, ...) puts the board
+XBee's serial receive buffer, CTS, packetiser and radio channel (rfv.sil.air.BoardModule)
+between the board UART and the laptop: a packet reaches the laptop when its air time ends, the
+board may send only ``cts_room()`` bytes per period while it honours CTS, and 0x8B transmit
+statuses report delivered/failed.
+
 Link faults (host direction, applied to the RF payload bytes before the laptop XBee):
 ``loss_windows`` drop every byte in a time window, ``byte_loss_probability`` drops single bytes,
 ``corrupt_probability`` flips one bit of a byte. (Over the air the 802.15.4 FCS would drop a
@@ -36,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rfv.protocol import xbee
+from rfv.sil import air
 
 RF_PACKET_MAX = 84
 BOARD_SRC64 = 0x0013A20041B2C3D4  # simulated board XBee's 64-bit address
@@ -56,10 +64,12 @@ TX_RF_OFFSET = 14  # type, frame id, dest64 (8), dest16 (2), radius, options
 
 
 class TransmitRequestParser:
-    """Byte stream -> complete, checksum-valid 0x10 transmit requests (API mode 1, unescaped)."""
+    """Byte stream -> complete, checksum-valid 0x10 transmit requests (API mode 1, or API mode 2
+    with ``escaped``)."""
 
-    def __init__(self):
+    def __init__(self, escaped: bool = False):
         self._buf = bytearray()
+        self.escaped = escaped
         self.bad = 0
 
     def feed(self, data: bytes) -> list[tuple[int, bytes]]:
@@ -72,41 +82,39 @@ class TransmitRequestParser:
                 buf.clear()
                 return out
             del buf[:start]
-            if len(buf) < 3:
+            r = air._split_api_frame(buf, self.escaped)
+            if r is None:
                 return out
-            n = (buf[1] << 8) | buf[2]
-            if n == 0 or n > 300:
+            used, body = r
+            if body is None:
                 self.bad += 1
                 del buf[:1]
                 continue
-            if len(buf) < n + 4:
-                return out
-            body = bytes(buf[3:3 + n])
-            if (sum(body) + buf[3 + n]) & 0xFF != 0xFF:
-                self.bad += 1
-                del buf[:1]
-                continue
-            del buf[:n + 4]
-            if body[0] == xbee.TRANSMIT_REQUEST and n >= TX_RF_OFFSET:
+            del buf[:used]
+            if body[0] == xbee.TRANSMIT_REQUEST and len(body) >= TX_RF_OFFSET:
                 out.append((body[1], body[TX_RF_OFFSET:]))
 
 
-def transmit_status(frame_id: int) -> bytes:
+def transmit_status(frame_id: int, escaped: bool = False) -> bytes:
     """0x8B transmit status: delivered, no retries, no discovery."""
-    return xbee.api_frame(bytes((0x8B, frame_id, 0xFF, 0xFE, 0x00, 0x00, 0x00)))
+    return air.transmit_status(frame_id, escaped=escaped)
 
 
 class XbeePair:
     def __init__(self, firmware_api: bool = False, laptop_api: bool = False, seed: int = 0,
                  rf_packet_max: int = RF_PACKET_MAX, split_probability: float = 0.0,
-                 faults: LinkFaults | None = None):
+                 faults: LinkFaults | None = None, profile: str = air.IDEAL, escaped: bool = False,
+                 uart_bytes_per_period: float = 46.08):
         self.firmware_api = firmware_api
+        self.escaped = escaped  # firmware side in API mode 2 (AP=2)
+        self.profile = profile
+        self.module = None
         self.laptop_api = laptop_api
         self.rf_packet_max = rf_packet_max
         self.split_probability = split_probability
         self.faults = faults or LinkFaults()
         self.rng = np.random.default_rng(seed + 0x5EED)
-        self._fw_parser = TransmitRequestParser()
+        self._fw_parser = TransmitRequestParser(escaped)
         self._host_parser = TransmitRequestParser()
         self._status_to_board = bytearray()  # 0x8B answers for the firmware
         f = self.faults
@@ -115,6 +123,15 @@ class XbeePair:
         self.rf_packets = 0
         self.bytes_lost = 0
         self.bytes_corrupted = 0
+        if profile != air.IDEAL:
+            self.module = air.BoardModule(air.profile(profile), api=firmware_api, escaped=escaped, seed=seed,
+                                          faults=self.faults, uart_bytes_per_period=uart_bytes_per_period)
+            self._plain = False
+
+    def cts_room(self) -> int | None:
+        """Bytes the board UART may send now before the board XBee de-asserts CTS (None: the
+        ideal radio has no flow control)."""
+        return None if self.module is None else self.module.room()
 
     # ---------------------------------------------------------------- board -> laptop
     def _rf_packets_from_uart(self, data: bytes) -> list[bytes]:
@@ -122,7 +139,7 @@ class XbeePair:
             out = []
             for fid, rf in self._fw_parser.feed(data):
                 if fid:
-                    self._status_to_board += transmit_status(fid)
+                    self._status_to_board += transmit_status(fid, self.escaped)
                 out.append(rf)
             return out
         cuts = list(range(self.rf_packet_max, len(data), self.rf_packet_max))
@@ -152,10 +169,13 @@ class XbeePair:
     @property
     def has_status(self) -> bool:
         """A 0x8B transmit status is waiting for the firmware."""
-        return bool(self._status_to_board)
+        return bool(self._status_to_board) or (self.module is not None and self.module.has_status)
 
     def board_to_laptop(self, uart_bytes: bytes, t: float) -> bytes:
         """Bytes the firmware wrote to its radio UART at time t -> bytes on the laptop's port."""
+        if self.module is not None:
+            self.module.accept(uart_bytes, t)
+            return self._deliver(self.module.advance(t))
         if not uart_bytes:
             return b""
         if self._plain and len(uart_bytes) <= self.rf_packet_max:
@@ -170,11 +190,26 @@ class XbeePair:
             out += xbee.receive_packet(pkt, src64=BOARD_SRC64) if self.laptop_api else pkt
         return bytes(out)
 
+    def _deliver(self, packets) -> bytes:
+        out = bytearray()
+        for p in packets:
+            self.rf_packets += 1
+            pkt = self._damage(p.rf, p.start)
+            if pkt:
+                out += xbee.receive_packet(pkt, src64=BOARD_SRC64) if self.laptop_api else pkt
+        return bytes(out)
+
+    def flush_module(self, t: float) -> bytes:
+        """Port bytes of everything the board XBee still holds after board time ``t``."""
+        return b"" if self.module is None else self._deliver(self.module.flush(t))
+
     # ---------------------------------------------------------------- laptop -> board
     def laptop_to_board(self, port_bytes: bytes) -> bytes:
         """Bytes the host wrote to its port -> bytes on the firmware's radio UART."""
         status = bytes(self._status_to_board)
         self._status_to_board.clear()
+        if self.module is not None:
+            status += self.module.take_statuses()
         if not port_bytes:
             return status
         if self.laptop_api:
@@ -183,4 +218,5 @@ class XbeePair:
             packets = [port_bytes]
         if not self.firmware_api:
             return b"".join(packets)
-        return status + b"".join(xbee.receive_packet(p, src64=LAPTOP_SRC64) for p in packets)
+        return status + b"".join(xbee.receive_packet(p, src64=LAPTOP_SRC64, escaped=self.escaped)
+                                for p in packets)
