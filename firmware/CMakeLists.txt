@@ -61,7 +61,8 @@ else()
       tests/test_wheel_rate.cpp
       tests/test_vn100.cpp
       tests/test_telemetry.cpp
-      tests/test_core.cpp)
+      tests/test_core.cpp
+      tests/test_xbee_rx.cpp)
     target_link_libraries(rfv_core_tests PRIVATE rfv_core_static)
     target_include_directories(rfv_core_tests PRIVATE ${CATCH2_INCLUDE} tests)
     target_compile_options(rfv_core_tests PRIVATE ${RFV_WARNINGS})

@@ -91,7 +91,7 @@ def test_cts_deasserts_17_bytes_before_full_and_a_sender_ignoring_it_loses_bytes
     assert m.room() > 0 and m.cts
 
 
-@pytest.mark.parametrize("xb", ["transparent", "api"])
+@pytest.mark.parametrize("xb", ["transparent", "api", "api-escaped"])
 def test_board_on_802154_with_todays_frames_backs_up_and_counts_every_loss(xb):
     """Today's one-frame-per-period stream does not fit 802.15.4: CTS holds the UART, the core's
     queue fills and drops whole frames, counted in tx_drops; the module drops nothing and every
@@ -122,3 +122,26 @@ def test_ideal_radio_is_the_plain_pair():
     a = _board(seed=2).run(0.5)
     b = _board(seed=2, radio="ideal").run(0.5)
     assert a == b and len(a) > 7000
+
+
+def test_api_mode_2_both_directions_through_the_simulated_pair():
+    """Firmware in API mode 2 (xbee_mode 2): its requests are escaped, the host's command reaches
+    it through an escaped 0x90 frame and is acknowledged."""
+    from rfv.protocol import codec
+    from rfv.protocol.generated import CommandCode
+
+    b = _board(xbee="api-escaped", laptop_api=True)
+    seen = bytearray()
+    orig = b.radio.board_to_laptop
+    b.radio.board_to_laptop = lambda data, t: (seen.extend(data), orig(data, t))[1]
+    out = b.run(0.2)
+    b.host_write(xbee.transmit_request(codec.encode_frame("Command", 0x7E, code=int(CommandCode.READ_CONFIG),
+                                                          arg=0)))
+    out += b.run(0.2)
+    frames, dec = decode_all(out)
+    acks = [f for f in frames if f.name == "Ack"]
+    assert [(a.fields["cmd_seq"], int(a.fields["result"])) for a in acks] == [(0x7E, 0)]
+    assert any(f.name == "Config" for f in frames) and b.state()["commands"] == 1
+    board_api = xbee.ApiFrameParser(escaped=True).feed(bytes(seen), final=True)
+    assert len(board_api) > 90 and sum(f.escaped for f in board_api) > 5  # the board's own requests escaped
+    assert all(f.frame_type == xbee.TRANSMIT_REQUEST for f in board_api)

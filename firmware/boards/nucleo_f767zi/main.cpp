@@ -108,10 +108,14 @@ void capture_init(Tim* cap) {
     cap->CR1 = 1u;
 }
 
-void usart_init(Usart* u, uint32_t pclk, uint32_t baud, bool dma_tx) {
+// cts: hardware CTS flow control (RM0410, USART chapter, "RS232 hardware flow control": with
+// USART_CR3.CTSE = 1 the transmitter checks nCTS before each frame and holds while it is high;
+// a frame in progress completes). The TX DMA then simply waits, so the core's queue backs up.
+void usart_init(Usart* u, uint32_t pclk, uint32_t baud, bool dma_tx, bool cts = false) {
     u->CR1 = 0;
     u->BRR = (pclk + baud / 2) / baud;       // oversampling by 16
-    u->CR3 = dma_tx ? (1u << 7) : 0u;        // DMAT
+    u->CR3 = (dma_tx ? (1u << 7) : 0u)       // DMAT
+             | (cts ? (1u << 9) : 0u);       // CTSE (written while UE = 0, as CR3 requires)
     u->CR1 = (1u << 5) | (1u << 3) | (1u << 2) | 1u;  // RXNEIE, TE, RE, UE
 }
 
@@ -214,9 +218,11 @@ int main() {
         pin_af(p);
         pin_pullup(p);
     }
-    for (const board::Pin& p : {board::kInsTx, board::kInsRx, board::kRadioTx, board::kRadioRx}) pin_af(p);
+    for (const board::Pin& p : {board::kInsTx, board::kInsRx, board::kRadioTx, board::kRadioRx, board::kRadioCts})
+        pin_af(p);
     pin_pullup(board::kInsRx);
     pin_pullup(board::kRadioRx);
+    pin_pullup(board::kRadioCts);
     pin_out(board::kLedStatus);
     pin_out(board::kLedFault);
 
@@ -227,7 +233,7 @@ int main() {
     capture_init(TIM3);
     capture_init(TIM4);
     usart_init(USART6, board::kApb2Hz, cfg.ins_baud, false);
-    usart_init(USART2, board::kApb1Hz, cfg.radio_baud, true);
+    usart_init(USART2, board::kApb1Hz, cfg.radio_baud, true, true);  // XBee: CTS on PD3
     timebase_init(cfg.period_us);
     nvic_enable(board::kIrqUsart6);
     nvic_enable(board::kIrqUsart2);

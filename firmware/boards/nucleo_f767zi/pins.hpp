@@ -14,6 +14,8 @@
 // | VN-100 UART         | USART6                | PC6 TX / PC7 RX (AF8)     | 921600 8N1, RX interrupt -> ring buffer |
 // | XBee UART           | USART2                | PD5 TX / PD6 RX (AF7)     | 230400 8N1, TX by DMA1 Stream6 Ch4,     |
 // |                     |                       |                           | RX interrupt                            |
+// | XBee CTS            | USART2_CTS            | PD3 (AF7), pull-up        | from XBee DIO7/CTS (pin 12, D7=1):      |
+// |                     |                       |                           | CR3.CTSE, the TX holds while it is high |
 // | 2 ms timebase       | TIM6 update interrupt | -                         | 1 MHz count, ARR 1999                   |
 // | status LED          | GPIO                  | PB7 (LD2, blue)           | 1 Hz blink; fast blink: INS fault       |
 // | fault LED           | GPIO                  | PB14 (LD3, red)           | on while ins_fault                      |
@@ -58,6 +60,10 @@ constexpr Pin kCap1A{'B', 4, 2}, kCap1B{'B', 5, 2};   // TIM3 CH1/CH2 (wired to 
 constexpr Pin kCap2A{'D', 12, 2}, kCap2B{'D', 13, 2}; // TIM4 CH1/CH2 (wired to wheel 2 A/B)
 constexpr Pin kInsTx{'C', 6, 8}, kInsRx{'C', 7, 8};   // USART6
 constexpr Pin kRadioTx{'D', 5, 7}, kRadioRx{'D', 6, 7};  // USART2
+// USART2_CTS (datasheet alternate-function table: PD3 AF7). Pulled up, so an XBee that is
+// missing or has D7 != 1 reads as "not ready": the firmware's TX queue backs up and counts its
+// drops instead of bytes vanishing in a module that cannot take them.
+constexpr Pin kRadioCts{'D', 3, 7};
 constexpr Pin kLedStatus{'B', 7, 0};                  // LD2 (PB0/LD1 is TIM3_CH3: kept off AF2)
 constexpr Pin kLedFault{'B', 14, 0};                  // LD3
 

@@ -76,7 +76,7 @@ const char* check_config(const Config& c) {
     if (!is_rotation(c.mount)) return "mount must be a rotation matrix (orthonormal, det +1)";
     if (c.ins_baud == 0 || c.radio_baud == 0) return "baud rates must be positive";
     if (c.ins_rate_div == 0) return "ins_rate_div must be at least 1";
-    if (c.xbee_mode > 1) return "xbee_mode must be 0 (transparent) or 1 (API)";
+    if (c.xbee_mode > 2) return "xbee_mode must be 0 (transparent), 1 (API) or 2 (API escaped)";
     if (c.xbee_samples_per_frame < 1 || c.xbee_samples_per_frame > 7)
         return "xbee_samples_per_frame must be 1..7";
     if (!(c.contact_threshold > 0.f)) return "contact_threshold must be positive";

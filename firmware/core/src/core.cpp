@@ -11,7 +11,7 @@ constexpr double kTwoPi = 6.28318530717958647692;
 proto::XbeeTxOptions xbee_options(const Config& c) {
     proto::XbeeTxOptions o;
     o.dest64 = c.xbee_dest_addr;
-    o.escaped = false;  // API mode 1 (AP=1)
+    o.escaped = c.xbee_mode == 2;  // API mode 2 (AP=2) escapes 0x7E, 0x7D, 0x11, 0x13
     o.max_rf_payload = size_t(c.xbee_samples_per_frame) * (proto::Telemetry::kPayloadSize + proto::kFrameOverhead);
     if (o.max_rf_payload < proto::kMaxFrameSize) o.max_rf_payload = proto::kMaxFrameSize;
     if (o.max_rf_payload > proto::kXbeeMaxRfPayload) o.max_rf_payload = proto::kXbeeMaxRfPayload;
@@ -33,7 +33,7 @@ void Core::reset() {
     vn_parser_.reset();
     vn_config_.configure(cfg_.ins_rate_div, cfg_.ins_reply_timeout_ms, cfg_.ins_max_retries);
     host_parser_.reset();
-    xbee_rx_.reset();
+    xbee_rx_.set_escaped(cfg_.xbee_mode == 2);
     packer_ = proto::XbeePacker(xbee_options(cfg_));
     const uint32_t cpr4 = 4u * cfg_.enc_cpr;
     // Largest step per period that is physically possible: max_wheel_rate over one period.
@@ -107,7 +107,7 @@ void Core::poll(uint64_t now_us) {
     if (n > 0) ins_tx_.push_all(reinterpret_cast<const uint8_t*>(cmd), n);
 
     while (radio_rx_.pop_one(&b)) {
-        if (cfg_.xbee_mode == 1) {
+        if (cfg_.xbee_mode != 0) {
             if (xbee_rx_.push(b)) {
                 do {
                     for (size_t i = 0; i < xbee_rx_.len(); ++i) on_host_byte(xbee_rx_.data()[i]);
@@ -177,7 +177,7 @@ void Core::emit(const uint8_t* frame, size_t len, bool is_telemetry) {
         if (!radio_tx_.push_all(frame, len)) ++tx_drops_;
         return;
     }
-    uint8_t req[proto::xbee_tx_max_size(proto::kXbeeMaxRfPayload, false)];
+    uint8_t req[proto::xbee_tx_max_size(proto::kXbeeMaxRfPayload, true)];
     auto flush = [&]() {
         const size_t pending = packer_.pending_frames();
         if (pending == 0) return;

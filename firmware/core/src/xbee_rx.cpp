@@ -13,7 +13,50 @@ void XbeeRx::drop(size_t k) {
     n_ -= k;
 }
 
+bool XbeeRx::push_escaped(uint8_t b) {
+    if (b == 0x7E) {  // a raw 0x7E starts a frame, whatever came before
+        if (in_frame_ && n_ > 1) ++bad_;  // the previous frame was cut short
+        buf_[0] = 0x7E;
+        n_ = 1;
+        in_frame_ = true;
+        esc_ = false;
+        return false;
+    }
+    if (!in_frame_) return false;
+    if (b == 0x7D) {
+        esc_ = true;
+        return false;
+    }
+    if (esc_) {
+        b = uint8_t(b ^ 0x20);
+        esc_ = false;
+    }
+    buf_[n_++] = b;
+    if (n_ < 3) return false;
+    const size_t flen = (size_t(buf_[1]) << 8) | buf_[2];
+    if (flen == 0 || flen + 4 > sizeof buf_) {
+        ++bad_;
+        in_frame_ = false;
+        n_ = 0;
+        return false;
+    }
+    if (n_ < flen + 4) return false;
+    in_frame_ = false;
+    n_ = 0;
+    uint8_t sum = 0;
+    for (size_t i = 0; i < flen + 1; ++i) sum = uint8_t(sum + buf_[3 + i]);
+    if (sum != 0xFF) {
+        ++bad_;
+        return false;
+    }
+    if (buf_[3] != 0x90 || flen < 12) return false;
+    rf_len_ = flen - 12;
+    std::memcpy(rf_, buf_ + 15, rf_len_);
+    return true;
+}
+
 bool XbeeRx::push(uint8_t b) {
+    if (escaped_) return push_escaped(b);
     if (n_ == sizeof buf_) drop(1);
     buf_[n_++] = b;
     return scan();

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "04b0cb4d3c43b8cb2d4b7989313206705496a481d3627445fba5a746817cfe42"
+DEFINITION_SHA256 = "c407290887f85ca0bf42adf88e5bc2414baa9477cd66cf9b6d79cfc90ff29e55"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -87,6 +87,7 @@ class XbeeMode(enum.IntEnum):
 
     TRANSPARENT = 0
     API = 1
+    API_ESCAPED = 2
 
 
 ENUMS = {

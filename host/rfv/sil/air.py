@@ -142,7 +142,7 @@ def profile(name: str) -> AirProfile:
         raise ValueError(f"unknown radio profile {name!r} (one of {', '.join(PROFILE_NAMES)})") from None
 
 
-def _split_api_frame(buf: bytearray, escaped: bool):
+def split_api_frame(buf: bytearray, escaped: bool):
     """The first API frame at the start of ``buf`` (after skipping to a 0x7E): returns
     (raw length, frame data or None if broken), or None if it is not complete yet."""
     n = len(buf)
@@ -263,7 +263,7 @@ class BoardModule:
                 return
             if i:
                 del buf[:i]
-            r = _split_api_frame(buf, self.escaped)
+            r = split_api_frame(buf, self.escaped)
             if r is None:
                 return
             used, data = r

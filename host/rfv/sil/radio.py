@@ -82,7 +82,7 @@ class TransmitRequestParser:
                 buf.clear()
                 return out
             del buf[:start]
-            r = air._split_api_frame(buf, self.escaped)
+            r = air.split_api_frame(buf, self.escaped)
             if r is None:
                 return out
             used, body = r

@@ -68,7 +68,8 @@ typedef struct rfv_config {
     uint32_t ins_baud;            /* VN-100 UART baud (the VN-100 must already be set to it) */
     uint32_t radio_baud;          /* XBee UART baud */
     uint16_t ins_rate_div;        /* VN-100 binary output rate divisor of its 800 Hz base (1..) */
-    uint8_t xbee_mode;            /* 0 = TRANSPARENT (plain frames), 1 = API (0x10 transmit requests) */
+    uint8_t xbee_mode;            /* 0 = TRANSPARENT (plain frames), 1 = API (0x10 transmit requests),
+                                     2 = API_ESCAPED (API mode 2, AP=2: 0x7E 0x7D 0x11 0x13 escaped) */
     uint8_t xbee_samples_per_frame; /* API mode: telemetry frames packed per 0x10 request (1..8) */
     uint64_t xbee_dest_addr;      /* API mode: 64-bit destination (0 = coordinator) */
     float contact_threshold;      /* [rad/s]: |sigma_dot - sigma_dot_odom| below it -> contact */

@@ -1,9 +1,14 @@
-// XBee API receive side (Digi API mode 1, no escaping): extracts the RF data of 0x90 Zigbee
-// Receive Packet frames from the radio UART stream, so that host commands sent through an XBee in
-// API mode reach the frame parser. Frame: 0x7E, length u16 big-endian (frame data bytes),
-// frame data (type 0x90, 64-bit source, 16-bit source, options, RF data...), checksum
-// 0xFF - (sum of frame data bytes mod 256). Other frame types (0x8B transmit status, ...) are
-// skipped; a bad checksum drops the 0x7E and resynchronises at the next byte.
+// XBee API receive side: extracts the RF data of 0x90 Zigbee Receive Packet frames from the
+// radio UART stream, so that host commands sent through an XBee in API mode reach the frame
+// parser. Frame: 0x7E, length u16 big-endian (frame data bytes), frame data (type 0x90, 64-bit
+// source, 16-bit source, options, RF data...), checksum 0xFF - (sum of frame data bytes mod 256).
+// Other frame types (0x8B transmit status, ...) are skipped.
+//
+// API mode 1 (AP=1, unescaped): a bad checksum drops the 0x7E and resynchronises at the next byte.
+// API mode 2 (AP=2, escaped): every byte after the 0x7E that is 0x7E, 0x7D, 0x11 or 0x13 arrives
+// as 0x7D followed by the byte XOR 0x20 (length and checksum included; the checksum is over the
+// unescaped frame data), so a raw 0x7E always starts a frame: the bytes are unescaped as they
+// arrive, a raw 0x7E restarts the frame, and a broken frame is skipped up to the next raw 0x7E.
 #pragma once
 
 #include <cstddef>
@@ -14,24 +19,31 @@ namespace rfv {
 class XbeeRx {
 public:
     static constexpr size_t kMaxFrame = 128;
-    void reset() { n_ = 0; bad_ = 0; }
+    // escaped: API mode 2 (AP=2); keeps the setting across reset().
+    void set_escaped(bool escaped) { escaped_ = escaped; reset(); }
+    bool escaped() const { return escaped_; }
+    void reset() { n_ = 0; bad_ = 0; in_frame_ = false; esc_ = false; }
     // Adds a byte; returns true when a 0x90 frame completed: its RF data is data()[0..len()).
     // Usage: if (rx.push(b)) { do { use(rx.data(), rx.len()); } while (rx.next()); }
     bool push(uint8_t b);
     // Looks for another complete frame among the bytes already buffered.
-    bool next() { return scan(); }
+    bool next() { return escaped_ ? false : scan(); }
     const uint8_t* data() const { return rf_; }
     size_t len() const { return rf_len_; }
     uint32_t bad_frames() const { return bad_; }
 
 private:
     bool scan();
+    bool push_escaped(uint8_t b);
     void drop(size_t k);
     uint8_t buf_[kMaxFrame + 4] = {};
     uint8_t rf_[kMaxFrame] = {};
     size_t n_ = 0;
     size_t rf_len_ = 0;
     uint32_t bad_ = 0;
+    bool escaped_ = false;
+    bool in_frame_ = false;  // API mode 2: a raw 0x7E was seen and the frame is not finished
+    bool esc_ = false;       // API mode 2: the previous byte was 0x7D
 };
 
 }  // namespace rfv
