@@ -7,14 +7,12 @@ import pytest
 from rfv.protocol import xbee
 from rfv.protocol.stream import decode_all
 from rfv.sil import air, scenarios
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.board import SimBoard
 from rfv.sil.radio import LinkFaults
 
 
 def _board(name="yaw-kick", **kw):
-    sc = scenarios.get(name)
-    p = scenarios.params_for(sc, None)
-    return SimBoard(BoardConfig(params=p, s0=sc.s0(), body_inputs=sc.inputs_for(p), firmware=dict(sc.firmware), **kw))
+    return SimBoard(scenarios.get(name).board_config(**kw))
 
 
 def test_802154_air_time_from_the_phy():
