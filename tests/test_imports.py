@@ -20,7 +20,7 @@ TEST_HELPERS = {p.stem for p in (REPO / "tests" / "support").glob("*.py")} | {"h
 
 # Lower ranks are imported by higher ones, never the other way round.
 RANKS = {
-    "errors": 0,
+    "errors": 0, "children": 0,
     "protocol": 1, "model": 1, "transport": 1,
     "firmware": 2, "capture": 2, "control": 2,
     "live": 3, "validate": 3, "identify": 3, "sil": 3,
@@ -98,7 +98,9 @@ def test_imports_between_subpackages_run_down_the_layers():
                 seen.add((src, dst))
                 if (src, dst) not in KNOWN_UPWARD:
                     upward.append(f"{path.relative_to(REPO)}:{line}: rfv.{src} (rank {rs}) imports {name} (rank {rd})")
-    assert not upward, "\n".join(upward)
+    hint = ("\n(an arrow up the layers; if the layering itself is meant to change, give the"
+            " subpackage its rank in RANKS of tests/test_imports.py)")
+    assert not upward, "\n".join(upward) + hint
 
 
 def test_hil_holds_only_tests_and_only_rfv_is_installed():
