@@ -123,3 +123,23 @@ def test_bad_options_one_line(tmp_path, capsys, args, message):
     assert main(["identify", str(cap), "-o", str(tmp_path / "out"), *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0], err
+
+
+def test_two_captures_jointly_with_a_process_pool(ident_dir):
+    """Several captures are fitted jointly, one segment each; --jobs 2 (process pool over the
+    segments) gives the floats of --jobs 1."""
+    from rfv.identify.fit import identify
+    from rfv.identify.segments import load_segments
+
+    caps = [make_capture(ident_dir / f"short_{s}.bin", s, 6.0, sigma_dot0=4.0, alpha0=0.4, alpha_dot0=1.5)
+            for s in (31, 32)]
+    segs = [seg for c in caps for seg in load_segments(c)]
+    assert len(segs) == 2
+    start = TRUTH.replace(Iz=TRUTH.Iz * 1.3, h=TRUTH.h * 0.7)
+    one = identify(segs, start, ("Iz", "h"), jobs=1)
+    two = identify(segs, start, ("Iz", "h"), jobs=2)
+    assert one.fitted == two.fitted == ["Iz", "h"]
+    for k in ("Iz", "h"):
+        assert getattr(one.params, k) == getattr(two.params, k)
+        assert abs(getattr(one.params, k) / getattr(TRUTH, k) - 1.0) < 0.01
+    assert one.iterations == two.iterations

@@ -15,7 +15,8 @@ Minimiser: Levenberg-Marquardt on the normal equations, Jacobian by forward diff
 as one batch of simulations per segment (base + one per perturbed unknown). The horizon grows
 (HORIZONS_S, then the whole segment): an output-error fit from a start 30-50 % off would
 otherwise lock onto the wrong oscillation cycle. Segments are independent given the parameters,
-so each iteration's per-segment normal equations are computed in a process pool (``jobs``).
+so each iteration's per-segment normal equations are computed in a process pool (``jobs``);
+with one segment, ``jobs`` > 1 spreads its batch of simulations over the cores instead.
 
 Uncertainty: covariance = s^2 tau (J^T J)^-1 at the solution (all unknowns, so the initial
 conditions are marginalised), with s^2 the weighted residual variance and tau the integrated
@@ -79,6 +80,7 @@ class _Job:
     scale: np.ndarray
     noise: dict
     horizon: float
+    threads: bool = False  # spread the batch over the cores (numba threads) instead of processes
 
 
 def _params(base: dict, keys, values) -> Params | None:
@@ -109,14 +111,34 @@ def _s0(seg: Segment, ic: np.ndarray) -> np.ndarray:
                      ic[1], ic[2], ic[3]])
 
 
-def _residuals(job: _Job, states: np.ndarray, ic: np.ndarray, sel: np.ndarray, delay: float) -> np.ndarray:
+_INS_COLS = {"alpha": 3, "sigma": 2, "alpha_dot": 8, "sigma_dot": 7}  # state columns (STATE_NAMES)
+_WHEEL_COLS = {"theta1": 4, "theta2": 5}
+_OFFSETS = {"sigma": 4, "theta1": 5, "theta2": 6}  # their index in IC_NAMES
+
+
+def _residual_matrix(job: _Job, states: np.ndarray, ic: np.ndarray, sel: np.ndarray, delay: float) -> np.ndarray:
+    """Weighted residuals (P, n) of a batch of simulations (P, n_out, 9) of one segment: the rows
+    of _residuals for each simulation, computed for all of them at once."""
     seg = job.seg
-    pred = _predict(seg, states, ic[N_DYN_IC:], sel, delay)
+    k = seg.k[sel]
+    fr = seg.fresh[sel]
+    n_out = states.shape[1]
+    f = np.clip(k[fr] - delay / seg.dt, 0.0, n_out - 1.0)
+    i0 = np.minimum(np.floor(f).astype(np.int64), n_out - 2)
+    w = f - i0
     parts = []
     for s in SIGNALS:
-        m = seg.fresh[sel] if s in INS_SIGNALS else slice(None)
-        parts.append((pred[s][m] - seg.meas[s][sel][m]) / job.noise[s])
-    return np.concatenate(parts)
+        if s in _INS_COLS:
+            c = states[:, :, _INS_COLS[s]]
+            pred = c[:, i0] * (1.0 - w) + c[:, i0 + 1] * w
+            meas = seg.meas[s][sel][fr]
+        else:
+            pred = states[:, k, _WHEEL_COLS[s]]
+            meas = seg.meas[s][sel]
+        if s in _OFFSETS:
+            pred = pred + ic[_OFFSETS[s]]
+        parts.append((pred - meas) / job.noise[s])
+    return np.concatenate(parts, axis=1)
 
 
 def segment_normal(job: _Job, x: np.ndarray, ic: np.ndarray, want_jac: bool):
@@ -149,29 +171,28 @@ def segment_normal(job: _Job, x: np.ndarray, ic: np.ndarray, want_jac: bool):
             icj[j] += REL_STEP * IC_SCALE[j]
             rows.append(p0)
             s0.append(_s0(seg, icj))
-    states = fast.rk4(fast.constants_array(rows), np.array(s0), seg.dt, n_out)
+    states = fast.rk4(fast.constants_array(rows), np.array(s0), seg.dt, n_out, parallel=job.threads)
     if not np.isfinite(states).all():
         return None
-    r = _residuals(job, states[0], ic, sel, delay)
+    R = _residual_matrix(job, states, ic, sel, delay)
+    r = R[0]
     out = {"rss": float(r @ r), "n": len(r)}
     if not want_jac:
         return out
-    cols = []
-    for c in range(1, 1 + n_p):
-        cols.append((_residuals(job, states[c], ic, sel, delay) - r) / REL_STEP)
     # the delay: the same simulation sampled later (no new integration)
-    cols.append((_residuals(job, states[0], ic, sel, delay + REL_STEP * 1e3 * DELAY_SCALE) - r) / (REL_STEP * 1e3))
-    for c in range(1 + n_p, 1 + n_p + N_DYN_IC):
-        cols.append((_residuals(job, states[c], ic, sel, delay) - r) / REL_STEP)
+    r_d = _residual_matrix(job, states[:1], ic, sel, delay + REL_STEP * 1e3 * DELAY_SCALE)[0]
+    Jt = np.empty((n_p + 1 + N_IC, len(r)))
+    Jt[:n_p] = (R[1:1 + n_p] - r) / REL_STEP
+    Jt[n_p] = (r_d - r) / (REL_STEP * 1e3)
+    Jt[n_p + 1:n_p + 1 + N_DYN_IC] = (R[1 + n_p:] - r) / REL_STEP
     # offsets: linear, d(pred)/d(offset) = 1 on their signal
     counts = {s_: int((seg.fresh[sel] if s_ in INS_SIGNALS else sel[sel]).sum()) for s_ in SIGNALS}
-    for name, sig in (("sigma_off", "sigma"), ("theta1_off", "theta1"), ("theta2_off", "theta2")):
-        col = np.zeros(len(r))
+    for row, (name, sig) in enumerate((("sigma_off", "sigma"), ("theta1_off", "theta1"), ("theta2_off", "theta2"))):
+        col = Jt[n_p + 1 + N_DYN_IC + row]
+        col[:] = 0.0
         start = sum(counts[s_] for s_ in SIGNALS[:SIGNALS.index(sig)])
         col[start:start + counts[sig]] = IC_SCALE[IC_NAMES.index(name)] / job.noise[sig]
-        cols.append(col)
-    J = np.column_stack(cols)
-    out.update(A=J.T @ J, g=J.T @ r)
+    out.update(A=Jt @ Jt.T, g=Jt @ r)
     return out
 
 
@@ -230,7 +251,8 @@ class _Problem:
         return list(self.pool.map(_call, args))
 
     def evaluate(self, keys, scale, x, ics, horizon, want_jac):
-        jobs = [_Job(s, self.base, keys, scale, self.noise, horizon) for s in self.segments]
+        threads = self.jobs > 1 and self.pool is None
+        jobs = [_Job(s, self.base, keys, scale, self.noise, horizon, threads) for s in self.segments]
         return self._map([(j, x, ic, want_jac) for j, ic in zip(jobs, ics)])
 
     @staticmethod
