@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "e2d5ba5224b10cdb63107b53bb93851c72c49ab5f6f10c8517d23329ef6a50c4"
+DEFINITION_SHA256 = "d1c9e90bc78b1777c90e349f6de2b1b495f3d9ec4afd4ed77fe84e0700be468b"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -105,6 +105,7 @@ class XbeeMode(enum.IntEnum):
 
     TRANSPARENT = 0
     API = 1
+    API_ESCAPED = 2
 
 
 class ArmState(enum.IntEnum):
