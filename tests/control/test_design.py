@@ -99,3 +99,27 @@ def test_sliding_gains_bound_the_model_error_at_random_states():
         e = np.abs(np.array(free_accelerations(q, *s)) - np.array(free_accelerations(p, *s)))
         worst = np.maximum(worst, e / np.array(d.gains.F))
     assert np.all(worst <= 1.0), worst
+
+
+def test_identify_coefficient_bounds_become_parameter_bounds(tmp_path):
+    # rfv identify's coefficients.toml (docs/identify.md) read as parameter bounds: each interval
+    # converts back to the parameter it came from, and a design (gains) is made from it
+    from rfv.control.bounds import load_bounds
+    from rfv.control.design import make_design
+    from rfv.identify.coefficients import coefficient_bounds, write_coefficients
+
+    p = load_params("set1")
+    fitted = ["Ix", "Iy", "Iz", "h", "mu_rr", "mu_visc", "CD"]
+    sd = np.array([0.0006, 0.0005, 0.0009, 0.0008, 0.002, 0.0001, 0.004])
+    bounds = coefficient_bounds(p, fitted, np.diag(sd ** 2), [], {}, coverage_sigma=3.0)
+    f = tmp_path / "coefficients.toml"
+    write_coefficients(f, bounds, 3.0, "test")
+    with pytest.raises(RfvError, match="need the parameter set"):
+        load_bounds(f)
+    b = load_bounds(f, p)
+    for k, s in zip(fitted, sd):
+        assert b[k].value == pytest.approx(getattr(p, k), rel=1e-9)
+        assert b[k].upper - b[k].value == pytest.approx(3 * s, rel=1e-6), k
+        assert b[k].value - b[k].lower == pytest.approx(3 * s, rel=1e-6), k
+    d = make_design(bounds=f)
+    assert 0 < d.gains.F[0] and d.gains.F[1] > 0

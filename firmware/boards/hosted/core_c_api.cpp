@@ -17,7 +17,7 @@ struct rfv_core {
 };
 
 static_assert(sizeof(rfv_state) == 216, "rfv_state layout is part of the ABI");
-static_assert(sizeof(rfv_control_outputs) == 224, "rfv_control_outputs layout: host/rfv/firmware/core.py");
+static_assert(sizeof(rfv_control_outputs) == 232, "rfv_control_outputs layout: host/rfv/firmware/core.py");
 static_assert(sizeof(void*) != 8 || sizeof(rfv_board_period_io) == 120,
               "rfv_board_period_io layout: host/rfv/firmware/core.py BoardPeriodIO");
 
@@ -137,6 +137,8 @@ void rfv_core_get_control(const rfv_core* core, rfv_control_outputs* o) {
     o->arm_token = c.arming().token();
     o->saturation = out.saturation;
     o->mode = c.mode();
+    o->control_status_sent = core->core.control_status_sent();
+    o->reserved = 0;
 }
 
 void rfv_core_set_control_mode(rfv_core* core, uint8_t mode) {

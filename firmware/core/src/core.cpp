@@ -67,6 +67,7 @@ void Core::reset() {
     cpu_max_e4_ = cpu_load_e4_last_ = cpu_max_e4_last_ = 0;
     control_.reset(hash_);
     poll_us_ = 0;
+    control_status_sent_ = 0;
 }
 
 size_t Core::feed_ins(const uint8_t* data, size_t len) {
@@ -302,6 +303,7 @@ void Core::send_control_status(uint64_t now_us) {
     proto::ControlStatus s;
     control_.fill_status(now_us, &s);
     send(s, false);
+    ++control_status_sent_;
 }
 
 void Core::send_telemetry(uint64_t now_us) {

@@ -78,7 +78,7 @@ class Design:
 def make_design(params: str | Path = DEFAULT_PARAMS, airframe: str | Path = DEFAULT_AIRFRAME,
                 bounds: str | Path = DEFAULT_BOUNDS, controller: str | Path = DEFAULT_CONTROLLER) -> Design:
     p = load_params(params)
-    b = load_bounds(bounds)
+    b = load_bounds(bounds, p)
     check_nominal(b, p, str(bounds))
     af = load_airframe(airframe)
     ctl = load_controller(controller)

@@ -110,6 +110,8 @@ class ControlOutputs(ctypes.Structure):
         ("arm_token", ctypes.c_uint8),
         ("saturation", ctypes.c_uint8),
         ("mode", ctypes.c_uint8),
+        ("control_status_sent", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
     ]
 
     def to_dict(self) -> dict:
@@ -117,7 +119,7 @@ class ControlOutputs(ctypes.Structure):
                 for name, v in ((n, getattr(self, n)) for n, _ in self._fields_)}
 
 
-assert ctypes.sizeof(Config) == 96 and ctypes.sizeof(State) == 216 and ctypes.sizeof(ControlOutputs) == 224
+assert ctypes.sizeof(Config) == 96 and ctypes.sizeof(State) == 216 and ctypes.sizeof(ControlOutputs) == 232
 
 # Serialisation of rfv_config hashed by the firmware (FNV-1a 32, little-endian, field order).
 CONFIG_STRUCT = struct.Struct("<IHbbff9fIIHBBQfffHBBHHI")

@@ -58,6 +58,7 @@ public:
     void get_state(rfv_state* out) const;
     const Config& config() const { return cfg_; }
     const ControlLoop& control() const { return control_; }
+    uint32_t control_status_sent() const { return control_status_sent_; }
     void set_control_mode(uint8_t mode) { control_.set_mode(mode); }
 
 private:
@@ -91,6 +92,7 @@ private:
     ContactDetector contact_;
     ControlLoop control_;
     uint64_t poll_us_ = 0;  // now_us of the poll in progress (host frames are handled at it)
+    uint32_t control_status_sent_ = 0;
 
     // newest INS sample
     bool have_ins_ = false;

@@ -222,6 +222,8 @@ typedef struct rfv_control_outputs {
     uint8_t arm_token;   /* the arg the next ARM must carry */
     uint8_t saturation;  /* ControlSaturation bits of the last tick */
     uint8_t mode;        /* 0 sliding mode, 1 PD baseline */
+    uint32_t control_status_sent; /* ControlStatus frames queued (or dropped, see tx_drops) since boot */
+    uint32_t reserved;   /* 0 */
 } rfv_control_outputs;
 
 /* Snapshot of the control loop after the last tick. */
