@@ -26,13 +26,15 @@ N_OUT = int(round(DURATION / DT)) + 1
 
 
 def _best(f, repeats):
-    best = float("inf")
-    out = None
+    """(best wall time, CPU time of that run, result) over repeats runs."""
+    best, cpu, out = float("inf"), 0.0, None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = f()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+        w = time.perf_counter() - t0
+        if w < best:
+            best, cpu = w, time.process_time() - c0
+    return best, cpu, out
 
 
 @pytest.mark.slow
@@ -47,27 +49,30 @@ def test_bench_fast_sim():
     fast.rk45(C1, S0, DT, 11)
     fast.rk4(C1, S0, DT, 11)
     load0 = os.getloadavg()[0]
-    base_s, ref = _best(lambda: simulate(p, S0, DURATION), 2)
-    f45_s, (f45, nfev) = _best(lambda: fast.rk45(C1, S0, DT, N_OUT), 3)
-    f4_s, f4 = _best(lambda: fast.rk4(C1, S0, DT, N_OUT), 3)
-    b45_s, (b45, bn) = _best(lambda: fast.rk45(C256, S0, DT, N_OUT, parallel=True), 1)
-    b4_s, b4 = _best(lambda: fast.rk4(C256, S0, DT, N_OUT, parallel=True), 1)
-    # baseline again for a few of the batch's sets (same method, same tolerance)
+    base_s, base_c, ref = _best(lambda: simulate(p, S0, DURATION), 2)
+    f45_s, f45_c, (f45, nfev) = _best(lambda: fast.rk45(C1, S0, DT, N_OUT), 3)
+    f4_s, f4_c, f4 = _best(lambda: fast.rk4(C1, S0, DT, N_OUT), 3)
+    b45_s, b45_c, (b45, bn) = _best(lambda: fast.rk45(C256, S0, DT, N_OUT, parallel=True), 1)
+    b4_s, b4_c, b4 = _best(lambda: fast.rk4(C256, S0, DT, N_OUT, parallel=True), 1)
+    # the baseline again after the batch (the machine is shared: its load moves during the run)
+    base2_s, base2_c, _ = _best(lambda: simulate(p, S0, DURATION), 1)
     refs = [simulate(ps[i], S0, DURATION) for i in (0, 255)]
     load1 = os.getloadavg()[0]
+    bw, bc = min(base_s, base2_s), min(base_c, base2_c)
     rate = lambda wall: DURATION / wall  # noqa: E731  simulated s per wall s
     print(f"\nbench_fast_sim: {DURATION:g} simulated s of set1, output every {DT * 1e3:g} ms "
-          f"(load average {load0:.2f} -> {load1:.2f}, {os.cpu_count()} cores)")
-    print(f"  baseline rfv sim path (scipy RK45, rtol {RTOL:g}): {base_s:.3f} s = {rate(base_s):.0f} sim s/s "
-          f"({ref.nfev} rhs calls)")
+          f"(load average {load0:.2f} -> {load1:.2f}, {os.cpu_count()} cores); ratios to the baseline in wall "
+          f"time and in CPU time (the CPU-time ratio is the one a loaded machine leaves intact)")
+    print(f"  baseline rfv sim path (scipy RK45, rtol {RTOL:g}): {base_s:.3f} s before, {base2_s:.3f} s after the "
+          f"batch = {rate(bw):.0f} sim s/s ({ref.nfev} rhs calls), CPU {bc:.3f} s")
     print(f"  fast rk45 (same steps, {nfev[0]} rhs calls): {f45_s * 1e3:.1f} ms = {rate(f45_s):.0f} sim s/s, "
-          f"{base_s / f45_s:.0f}x the baseline (target >= 20x)")
+          f"{bw / f45_s:.0f}x wall, {bc / max(f45_c, 1e-9):.0f}x CPU (target >= 20x)")
     print(f"  fast rk4 (2 ms, the simulated board's step): {f4_s * 1e3:.1f} ms = {rate(f4_s):.0f} sim s/s, "
-          f"{base_s / f4_s:.0f}x")
-    print(f"  batch of 256 rk45: {b45_s:.3f} s = {b45_s / 256 * 1e3:.2f} ms per simulation = "
-          f"{base_s / (b45_s / 256):.0f}x the baseline per simulation (target >= 100x)")
-    print(f"  batch of 256 rk4: {b4_s:.3f} s = {b4_s / 256 * 1e3:.2f} ms per simulation = "
-          f"{base_s / (b4_s / 256):.0f}x per simulation")
+          f"{bw / f4_s:.0f}x wall, {bc / max(f4_c, 1e-9):.0f}x CPU")
+    print(f"  batch of 256 rk45 (numba threads): {b45_s:.3f} s = {b45_s / 256 * 1e3:.2f} ms per simulation = "
+          f"{bw / (b45_s / 256):.0f}x wall, {bc / (b45_c / 256):.0f}x CPU per simulation (target >= 100x)")
+    print(f"  batch of 256 rk4 (numba threads): {b4_s:.3f} s = {b4_s / 256 * 1e3:.2f} ms per simulation = "
+          f"{bw / (b4_s / 256):.0f}x wall, {bc / (b4_c / 256):.0f}x CPU per simulation")
     np.testing.assert_allclose(f45[0], ref.states, rtol=0, atol=1e-9)
     assert nfev[0] == ref.nfev
     for i, r in zip((0, 255), refs):

@@ -3,7 +3,8 @@ requirement is >= 50x) against the real-time mode measured in the same run (whos
 holds its 2 ms period), plus the real-time jitter.
 
 Measured in the same run: real time (3 s, the baseline), lockstep in process (the block path:
-physics, encoder plans and VN-100 output a block at a time, one C call per period), the
+physics, encoder plans and VN-100 output a block at a time, one C call per period), the same
+with the physics blocks on the Python rk4_steps instead of the compiled rfv.model.fast, the
 tick-by-tick reference path (``SimBoard.tick_by_tick``: encoders sampled and the core called per
 tick, the same bytes), lockstep with the physics in a child process, and lockstep through the
 file sink of ``rfv sil --out`` (rfv.sil.runner). Lockstep factors are the median and the best of
@@ -51,6 +52,13 @@ def test_bench_sil_lockstep_factor(tmp_path):
     load = os.getloadavg()[0]
     med, best = _factors()
     ref_med, ref_best = _factors(tick_by_tick=True)
+    from rfv.sil import plant
+    compiled_min = plant.FAST_MIN_STEPS
+    plant.FAST_MIN_STEPS = 1 << 30  # every block on the Python rk4_steps (the same floats)
+    try:
+        py_med, py_best = _factors()
+    finally:
+        plant.FAST_MIN_STEPS = compiled_min
     par_med, par_best = _factors(parallel_physics=True)
     sink = runner.FileSink(tmp_path / "s.bin")
     b = _board()
@@ -63,7 +71,8 @@ def test_bench_sil_lockstep_factor(tmp_path):
           f"{rt.factor:.3f}x (tick lateness mean {j['mean_us']:.0f} us, p99 {j['p99_us']:.0f} us); lockstep in "
           f"process {med:.1f}x median, {best:.1f}x best = {med / rt.factor:.1f} / {best / rt.factor:.1f} times the "
           f"real-time run (>= 50x required); tick-by-tick reference path {ref_med:.1f}x / {ref_best:.1f}x "
-          f"(block path {med / ref_med:.2f}x faster); physics in a child process {par_med:.1f}x / {par_best:.1f}x; "
+          f"(block path {med / ref_med:.2f}x faster); block path with the Python physics instead of the compiled "
+          f"blocks {py_med:.1f}x / {py_best:.1f}x (compiled {med / py_med:.2f}x faster); physics in a child process {par_med:.1f}x / {par_best:.1f}x; "
           f"through the file sink (rfv.sil.runner, 8 s) {rep.factor:.1f}x")
 
 

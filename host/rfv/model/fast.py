@@ -197,6 +197,7 @@ def _rk45_one(c, s0, u, dt_out, n_out, rtol, atol, out):
     f_new = np.empty(NS)
     scale = np.empty(NS)
     err = np.empty(NS)
+    Q = np.empty((NS, 4))
     # initial step (select_initial_step, order 4)
     for i in range(NS):
         scale[i] = atol + abs(y[i]) * rtol
@@ -281,15 +282,21 @@ def _rk45_one(c, s0, u, dt_out, n_out, rtol, atol, out):
             else:
                 h_abs *= max(MIN_FACTOR, SAFETY * error_norm ** expo)
                 rejected = True
-        # dense output at the sample times in (t, t_new]
+        # dense output at the sample times in (t, t_new]: y_old + h Q [x, x^2, x^3, x^4], Q = K^T P
+        if k_out < n_out and k_out * dt_out <= t_new:
+            for i in range(NS):
+                for j in range(4):
+                    acc = 0.0
+                    for m in range(7):
+                        acc += K[m, i] * _P[m, j]
+                    Q[i, j] = acc
         while k_out < n_out and k_out * dt_out <= t_new:
             x = (k_out * dt_out - t) / h
+            x2 = x * x
+            x3 = x2 * x
+            x4 = x3 * x
             for i in range(NS):
-                acc = 0.0
-                for m in range(7):
-                    q = K[m, i]
-                    acc += q * (_P[m, 0] * x + _P[m, 1] * x * x + _P[m, 2] * x * x * x + _P[m, 3] * x * x * x * x)
-                out[k_out, i] = h * acc + y[i]
+                out[k_out, i] = h * (Q[i, 0] * x + Q[i, 1] * x2 + Q[i, 2] * x3 + Q[i, 3] * x4) + y[i]
             k_out += 1
         t = t_new
         for i in range(NS):
