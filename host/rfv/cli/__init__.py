@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
 
 from rfv import __version__
@@ -34,17 +35,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt, so that a terminated
+    command runs the same clean-up (temporary outputs removed, child processes stopped, a
+    recording closed)."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    old_term = None
+    try:
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (main() called from a worker thread)
+        pass
     try:
         status = args.func(args)
     except RfvError as exc:
         print(f"rfv {args.command}: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"rfv {args.command}: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"rfv {args.command}: interrupted", file=sys.stderr)
         return 130
@@ -55,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"rfv {args.command}: {exc}", file=sys.stderr)
         return 2
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
     return int(status or 0)
 
 

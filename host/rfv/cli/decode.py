@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
-from rfv.cli._paths import output_file
+from rfv.cli._paths import add_overwrite, atomic_output, output_file
 from rfv.errors import RfvError
 
 MODES = ("auto", "plain", "api", "api_escaped", "api_unescaped")
@@ -28,6 +28,7 @@ def register(subparsers) -> None:
                    help="output table: .csv, .npz (numpy) or .mat (MATLAB)")
     p.add_argument("--mode", choices=MODES, default="auto",
                    help="input form (default: detected: plain byte stream or XBee API frames)")
+    add_overwrite(p)
     p.set_defaults(func=run)
 
 
@@ -51,7 +52,7 @@ def run(args) -> int:
 
     src = Path(args.input)
     check_path(args.output)
-    out = output_file(args.output)
+    out = output_file(args.output, overwrite=args.overwrite, inputs=[src])
     data = _read_input(src)
     result = bulk.decode_bytes(data, mode=args.mode)
     if result.frames == 0:
@@ -68,6 +69,7 @@ def run(args) -> int:
     print(f"sequence gaps: {result.seq_gaps} frames lost")
     print(f"board restarts: {result.restarts}" + (" (table column boot numbers the segments)" if result.restarts else ""))
     print(f"bytes discarded: {result.bytes_discarded}")
-    write_table(out, result.telemetry)
+    with atomic_output(out) as tmp:
+        write_table(tmp, result.telemetry)
     print(f"wrote {out} ({len(result.telemetry)} rows, {len(result.telemetry.dtype.names)} columns)")
     return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from rfv.cli._paths import add_overwrite
 
 HELP = "write the decoded telemetry table of a capture (.csv, .npz or .mat)"
 
@@ -16,6 +17,7 @@ def register(subparsers) -> None:
     p.add_argument("capture", metavar="FILE.mcap")
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="output file: .csv, .npz (numpy) or .mat (MATLAB)")
+    add_overwrite(p)
     p.set_defaults(func=run)
 
 
@@ -24,9 +26,11 @@ def run(args) -> int:
 
     from rfv.cli._capture import damage_status, open_capture
     from rfv.capture.analysis import decode_capture, table_with_host_time
+    from rfv.cli._paths import atomic_output, output_file
     from rfv.protocol.table import check_path, write_table
 
     check_path(args.output)
+    out = output_file(args.output, overwrite=args.overwrite, inputs=[args.capture])
     cap = open_capture(args.capture, "export")
     big = len(cap.raw.data) > 4 * 2**20
     with tqdm(total=2, desc="export", unit="step", disable=None if big else True,
@@ -35,7 +39,8 @@ def run(args) -> int:
         table = table_with_host_time(cap, decode_capture(cap))
         bar.update()
         bar.set_postfix_str(f"writing {args.output}")
-        write_table(args.output, table)
+        with atomic_output(out) as tmp:
+            write_table(tmp, table)
         bar.update()
     print(f"wrote {len(table)} samples ({len(table.dtype.names)} columns) to {args.output}")
     return damage_status(cap)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import sys
 
-from rfv.cli._paths import output_file
+from rfv.cli._paths import add_overwrite, atomic_output, output_file
 from rfv.errors import RfvError
 
 IC_OPTIONS = (("--sigma0", "sigma0", "yaw sigma [rad]"), ("--sigma-dot0", "sigma_dot0", "yaw rate [rad/s]"),
@@ -42,6 +42,7 @@ def register(subparsers) -> None:
     p.add_argument("--truth", metavar="FILE.csv", help="write the simulated truth (rfv sim's columns, then z gamma ...)")
     p.add_argument("--tickfile", metavar="FILE", help="record every firmware-core call (rfv.firmware.tickfile)")
     p.add_argument("--substeps", type=int, default=1, metavar="N", help="RK4 steps per 2 ms period (default 1)")
+    add_overwrite(p)
     for opt, dest, what in IC_OPTIONS:
         p.add_argument(opt, dest=dest, type=float, default=None, metavar="VALUE",
                        help=f"initial {what} (default: the scenario's)")
@@ -68,48 +69,77 @@ def board_config_from_args(args):
     return cfg, duration
 
 
-def write_truth(board, path) -> None:
-    import numpy as np
-
-    from rfv.sil.plant import TRUTH_COLUMNS
-
-    np.savetxt(path, board.truth(), delimiter=",", header=",".join(TRUTH_COLUMNS), comments="", fmt="%.10g")
-
-
 def run(args) -> int:
+    import contextlib
+    import dataclasses
+
     from rfv.sil import runner
     from rfv.sil.board import SimBoard
+    from rfv.sil.plant import TRUTH_COLUMNS
 
     cfg, duration = board_config_from_args(args)
-    if args.out:
-        output_file(args.out)
-    truth = output_file(args.truth, ".csv") if args.truth else None
-    if args.tickfile:
-        output_file(args.tickfile)
+    inputs = [args.params]
+    named = [(opt, v) for opt, v in (("--out", args.out), ("--truth", args.truth),
+                                     ("--tickfile", args.tickfile)) if v]
+    for k, (opt, v) in enumerate(named):
+        for opt2, v2 in named[k + 1:]:
+            if output_file_same(v, v2):
+                raise RfvError(f"{v}: {opt} and {opt2} name the same file")
+    out = output_file(args.out, overwrite=args.overwrite, inputs=inputs) if args.out else None
+    truth = (output_file(args.truth, ".csv", overwrite=args.overwrite, inputs=inputs)
+             if args.truth else None)
+    tick = output_file(args.tickfile, overwrite=args.overwrite, inputs=inputs) if args.tickfile else None
     if duration == 0 and not args.realtime:
         raise RfvError("--duration 0 (run until interrupted) needs --realtime")
     if duration == 0 and truth is not None:
         raise RfvError("--truth needs a finite --duration")
+    # every output goes to a temporary file beside it, renamed when the run is over (an
+    # interrupted run keeps what it made: the stream and truth up to the interruption)
+    with contextlib.ExitStack() as outputs:
+        out_tmp = outputs.enter_context(atomic_output(out)) if out else None
+        truth_tmp = outputs.enter_context(atomic_output(truth)) if truth else None
+        tick_tmp = outputs.enter_context(atomic_output(tick)) if tick else None
+        if tick_tmp is not None:
+            cfg = dataclasses.replace(cfg, tickfile=str(tick_tmp))
+        return _run(args, cfg, duration, runner, SimBoard, TRUTH_COLUMNS, out, out_tmp, truth_tmp)
+
+
+def output_file_same(a: str, b: str) -> bool:
+    import os
+    return os.path.abspath(a) == os.path.abspath(b)
+
+
+def _run(args, cfg, duration, runner, SimBoard, columns, out, out_tmp, truth_tmp) -> int:
     board = SimBoard(cfg)
-    board.keep_truth = truth is not None or duration > 0
-    sink = runner.FileSink(args.out) if args.out else runner.PtySink()
-    print(sink.path, flush=True)
+    truth_csv = None
+    try:
+        truth_csv = runner.TruthCsv(truth_tmp, columns) if truth_tmp is not None else None
+        board.stream_truth(truth_csv)  # nothing kept in memory: flat over any duration
+        sink = runner.FileSink(out_tmp) if out_tmp is not None else runner.PtySink()
+    except BaseException:
+        board.close()
+        if truth_csv is not None:
+            truth_csv.close()
+        raise
+    print(out if out is not None else sink.path, flush=True)
     mode = "real time" if args.realtime else "lockstep"
     print(f"rfv sil: scenario {args.scenario}, {mode}, xbee {args.xbee}, seed {args.seed}, "
           f"{'until interrupted' if duration == 0 else f'{duration:g} s'}", file=sys.stderr, flush=True)
     try:
-        if not args.realtime and not args.out:
+        if not args.realtime and out is None:
             print(f"rfv sil: lockstep: waiting for a host to open {sink.path}", file=sys.stderr, flush=True)
             sink.wait_for_host()
         rep = runner.run(board, sink, None if duration == 0 else duration, args.realtime)
     except KeyboardInterrupt:  # while waiting for the host
         rep = None
     finally:
-        sink.close()
-        st = board.state()
-        board.close()
-    if truth is not None:
-        write_truth(board, truth)
+        try:
+            sink.close()
+            st = board.state()
+            board.close()
+        finally:
+            if truth_csv is not None:
+                truth_csv.close()
     if rep is not None:
         print(f"rfv sil: {rep.summary()}", file=sys.stderr)
     print(f"rfv sil: firmware: ins_state {st['ins_state']}, {st['telemetry_sent']} telemetry frames, "

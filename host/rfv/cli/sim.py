@@ -12,7 +12,7 @@ import math
 import sys
 from pathlib import Path
 
-from rfv.cli._paths import output_file
+from rfv.cli._paths import add_overwrite, atomic_output, output_file
 from rfv.errors import RfvError
 
 
@@ -34,6 +34,7 @@ def register(subparsers) -> None:
     p.add_argument("--inputs", metavar="FILE.csv", help="input time series (t and any of FyF MxF MyF MzF FzB)")
     p.add_argument("--out", metavar="FILE.csv", help="CSV output (default: standard output)")
     p.add_argument("--plot", metavar="FILE.png", help="also plot Figs. 4-6 of the paper for this run")
+    add_overwrite(p)
     p.set_defaults(func=run)
 
 
@@ -55,8 +56,11 @@ def run(args) -> int:
         raise RfvError("--rtol applies to rk45 and dop853; rk4 is fixed-step (--dt)")
     if not (0 < rtol < 1):
         raise RfvError(f"--rtol must be in (0, 1), got {rtol:g}")
-    out = output_file(args.out, ".csv") if args.out else None
-    png = output_file(args.plot, ".png") if args.plot else None
+    inputs = [args.params, args.inputs]
+    out = output_file(args.out, ".csv", overwrite=args.overwrite, inputs=inputs) if args.out else None
+    png = output_file(args.plot, ".png", overwrite=args.overwrite, inputs=inputs) if args.plot else None
+    if out is not None and png is not None and out == png:
+        raise RfvError(f"{out}: --out and --plot name the same file")
     inputs = load_inputs(args.inputs) if args.inputs else None
     s0 = initial_state(sigma0=args.sigma0, sigma_dot0=args.sigma_dot0, alpha0=args.alpha0,
                        alpha_dot0=args.alpha_dot0, v0=args.v0)
@@ -65,13 +69,15 @@ def run(args) -> int:
     if out is None:
         res.write_csv(sys.stdout)
     else:
-        res.write_csv(out)
+        with atomic_output(out) as tmp:
+            res.write_csv(tmp)
     if png is not None:
         from rfv.model.plot import plot_run
 
         title = (f"rfv sim --params {args.params}: sigma0={args.sigma0:g} rad, sigma_dot0={args.sigma_dot0:g} rad/s, "
                  f"alpha0={args.alpha0:g} rad, alpha_dot0={args.alpha_dot0:g} rad/s, v0={args.v0:g} m/s ({args.method})")
-        plot_run(res, png, title)
+        with atomic_output(png) as tmp:
+            plot_run(res, tmp, title)
     if out is not None:
         print(f"rfv sim: {len(res.t)} samples of {args.duration:g} s ({args.method}, {res.nfev} rhs calls, "
               f"{res.wall_s:.2f} s) -> {out}" + (f", {png}" if png else ""))

@@ -7,6 +7,7 @@ filters the measured rates with a zero-phase filter as the paper does, and write
 
 from __future__ import annotations
 
+from rfv.cli._paths import add_overwrite
 from rfv.errors import RfvError
 
 
@@ -20,23 +21,50 @@ def register(subparsers) -> None:
                    help="take the initial conditions at this time [s] after the first sample (default: first fresh sample)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="compare this long [s] (default: to the end)")
     p.add_argument("--cutoff", type=float, default=15.0, metavar="HZ", help="low-pass cutoff of the rates (default 15 Hz)")
+    add_overwrite(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    import os
+    import shutil
+    import tempfile
     from pathlib import Path
 
+    from rfv.cli._paths import write_error
     from rfv.validate.compare import compare
-    from rfv.validate.report import write_report
+    from rfv.validate.report import REPORT_FILES, display_name, write_report
 
     out = Path(args.out)
+    parent = out.parent if str(out.parent) else Path(".")
     if out.exists() and not out.is_dir():
-        raise RfvError(f"{out}: exists and is not a directory")
-    if not out.exists() and not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise RfvError(f"{out}: parent directory does not exist")
+        raise RfvError(f"{display_name(out)}: exists and is not a directory")
+    if not out.exists() and not parent.is_dir():
+        raise RfvError(f"{display_name(out)}: parent directory does not exist")
+    there = [n for n in REPORT_FILES if (out / n).exists()]
+    if there and not args.overwrite:
+        raise RfvError(f"{display_name(out / there[0])} exists (use --overwrite to replace the "
+                       "report files)")
     c = compare(args.capture, params=args.params, start_s=args.start, duration_s=args.duration, cutoff_hz=args.cutoff)
-    files = write_report(c, out)
+    # the report is made in a temporary directory beside REPORT_DIR; each file is then renamed
+    # into place, so a failed write (disk full) leaves no partial file
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
+    except OSError as exc:
+        raise write_error(out, exc) from None
+    try:
+        try:
+            made = write_report(c, tmp)
+            out.mkdir(exist_ok=True)
+            files = []
+            for f in made:
+                os.replace(f, out / f.name)
+                files.append(out / f.name)
+        except OSError as exc:
+            raise write_error(out, exc) from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     print(f"rfv validate: {c.samples} samples, {c.t[-1]:.2f} s; RMS error: " +
           ", ".join(f"{k} {v:.3g}" for k, v in c.rms.items()))
-    print(f"rfv validate: wrote {', '.join(str(f) for f in files)}")
+    print(f"rfv validate: wrote {', '.join(display_name(f) for f in files)}")
     return 0

@@ -123,7 +123,9 @@ class SimBoard:
             self.worker = PhysicsWorker(p, cfg.s0, cfg.scenario, self.period, cfg.substeps, self.block)
         self.n = 0  # ticks done
         self.truth_rows: list[np.ndarray] = []  # truth at every tick (TRUTH_COLUMNS)
-        self.keep_truth = True
+        self.keep_truth = True  # False: truth_rows stays empty (see stream_truth)
+        self.truth_sink = None  # callable(row) taking every tick's truth row (stream_truth)
+        self.last_row = None  # truth row of the last tick (TRUTH_COLUMNS)
         i = plant_mod.TRUTH_COLUMNS.index
         self._ith = (i("theta1"), i("theta2"))
         # step() reads these columns by position
@@ -134,6 +136,7 @@ class SimBoard:
         row = self.plant.row()
         for k in range(2):
             self.enc[k].sample([row[0]], [row[self._ith[k]]])
+        self.last_row = row
         if self.keep_truth:
             self.truth_rows.append(row)
 
@@ -153,7 +156,7 @@ class SimBoard:
         self._boot_t = now - self.period  # the MCU clock restarts; its first tick comes one period later
         for k in range(2):
             e = self.enc[k]
-            th = self.truth_rows[-1][self._ith[k]] if self.truth_rows else 0.0  # the last tick
+            th = self.last_row[self._ith[k]]  # the last tick
             e.offset -= int(e.counts_unwrapped(th)) + e._glitch_offset(now)
             e._edge = None
         self._radio_credit = 0.0
@@ -251,8 +254,11 @@ class SimBoard:
             # to radio_bytes_per_tick per period, as on the wire.
             self._radio_credit -= int(self._radio_credit)
         self.n += 1
+        last = self.last_row = rows[-1]
         if self.keep_truth:
-            self.truth_rows.append(rows[-1])
+            self.truth_rows.append(last)
+        elif self.truth_sink is not None:
+            self.truth_sink(last)
         return self.radio.board_to_laptop(out, t1)
 
     def run(self, duration: float) -> bytes:
@@ -266,8 +272,19 @@ class SimBoard:
         return self.radio.board_to_laptop(self.core.take_radio_tx(), self.t)
 
     def truth(self) -> np.ndarray:
-        """Truth rows at t = 0 and at every tick (TRUTH_COLUMNS)."""
+        """Truth rows at t = 0 and at every tick (TRUTH_COLUMNS), when kept (keep_truth)."""
         return np.array(self.truth_rows)
+
+    def stream_truth(self, sink) -> None:
+        """Give every truth row to ``sink(row)`` instead of keeping it (memory stays flat over
+        a long run): the rows so far now, every later tick's row as it is made. ``sink=None``
+        keeps nothing."""
+        if sink is not None:
+            for row in self.truth_rows:
+                sink(row)
+        self.truth_rows = []
+        self.keep_truth = False
+        self.truth_sink = sink
 
     def state(self) -> dict:
         return self.core_obj.state()

@@ -109,6 +109,38 @@ class PtySink:
                 pass
 
 
+class TruthCsv:
+    """The simulated truth streamed to a CSV file (header TRUTH_COLUMNS, ``%.10g``), as
+    ``SimBoard.stream_truth`` hands it over: rows are buffered ``block`` at a time, so memory
+    stays flat however long the run. Callable: ``sink(row)``."""
+
+    def __init__(self, path, columns, block: int = 5000):
+        self.path = str(path)
+        self._f = open(path, "w")
+        self._f.write(",".join(columns) + "\n")
+        self._rows: list = []
+        self._block = block
+        self.rows = 0
+
+    def __call__(self, row) -> None:
+        self._rows.append(row)
+        if len(self._rows) >= self._block:
+            self._write()
+
+    def _write(self) -> None:
+        if self._rows:
+            np.savetxt(self._f, np.asarray(self._rows, dtype=float), delimiter=",", fmt="%.10g")
+            self.rows += len(self._rows)
+            self._rows = []
+
+    def close(self) -> None:
+        """Write what is buffered and close the file."""
+        try:
+            self._write()
+        finally:
+            self._f.close()
+
+
 class FileSink:
     def __init__(self, path):
         self.path = str(path)

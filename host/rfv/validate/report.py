@@ -17,6 +17,14 @@ FIGURES = (
 )
 FIG7 = ("fig7_upside_down.png", "Fig. 7: upside down (gyroscopic)",
         [("alpha", r"$\alpha$ [rad]"), ("alpha_dot", r"$\dot\alpha$ [rad/s]")])
+#: Every file write_report may write into its directory.
+REPORT_FILES = tuple(f[0] for f in FIGURES) + (FIG7[0], "rms_errors.csv", "rms_errors.md")
+
+
+def display_name(name: str) -> str:
+    """A file name as text for titles and markdown: bytes that are not UTF-8 (a Linux file
+    name may hold any byte; Python keeps them as surrogate escapes) are shown as U+FFFD."""
+    return str(name).encode("utf-8", "surrogateescape").decode("utf-8", "replace")
 
 
 def write_report(c: Comparison, out_dir: str | Path) -> list[Path]:
@@ -43,7 +51,8 @@ def write_report(c: Comparison, out_dir: str | Path) -> list[Path]:
             rms = ", ".join(f"{n} {c.rms[n]:.3g}" for n in names)
             ax.set_title(f"RMS error: {rms}", loc="right", fontsize=9)
         axes[-1].set_xlabel("t [s] from the initial condition")
-        fig.suptitle(f"{title} -- solid simulated ({c.params_name}), dashed measured ({Path(c.source).name})",
+        fig.suptitle(f"{title} -- solid simulated ({display_name(c.params_name)}), dashed measured "
+                     f"({display_name(Path(c.source).name)})",
                      fontsize=10)
         path = out / fname
         fig.savefig(path, dpi=100)
@@ -56,7 +65,7 @@ def write_report(c: Comparison, out_dir: str | Path) -> list[Path]:
         for name, unit in SIGNALS:
             w.writerow([name, unit, f"{c.rms[name]:.6g}", f"{_rms(c.measured[name]):.6g}"])
     written.append(out / "rms_errors.csv")
-    lines = [f"# Validation of `{c.params_name}` against `{c.source}`", "",
+    lines = [f"# Validation of `{display_name(c.params_name)}` against `{display_name(c.source)}`", "",
              f"{c.samples} samples ({c.t[-1]:.2f} s) from the first fresh INS sample; {c.seq_gaps} frames lost "
              f"in the capture; rates low-pass filtered with filtfilt (4th-order Butterworth, {c.cutoff_hz:g} Hz).",
              "", "Initial conditions (from the capture): " + ", ".join(
