@@ -8,12 +8,22 @@ record). `close()` writes the MCAP summary and footer.
 
 A write that fails (disk full, device gone) raises RfvError naming the file, what was kept,
 and the error; the file is closed and stays readable up to the last complete chunk.
+
+Signals: in the main thread, SIGINT and SIGTERM that arrive while the writer is in the middle of
+a write, a flush or close() are held until it has finished that step and then delivered (Ctrl-C
+still stops the recording, a second Ctrl-C during close() waits for the summary to be written),
+so the file on disk is always a sequence of complete records: closed with its summary, or
+without one and readable up to its last flushed chunk. A recording killed with SIGKILL keeps
+everything flushed; `rfv repair` rewrites it with a summary for tools that need one.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
+import threading
 import time
 
 from mcap.writer import CompressionType, Writer
@@ -26,6 +36,29 @@ from rfv.transport.events import LinkEvent
 
 def _schema_bytes(schema: dict) -> bytes:
     return json.dumps(schema, indent=1).encode()
+
+
+_HELD = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def signals_held():
+    """Hold SIGINT and SIGTERM during the block and deliver them after it (main thread only:
+    Python runs signal handlers there, so no other thread is interrupted by them)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    old = {}
+    try:
+        for s in _HELD:
+            old[s] = signal.signal(s, lambda signum, frame: pending.append(signum))
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        if pending:
+            signal.raise_signal(pending[0])  # now, with the handler the caller had
 
 
 class CaptureWriter:
@@ -95,7 +128,8 @@ class CaptureWriter:
         if self._closed:
             raise RfvError(f"{self.path} is already closed")
         try:
-            return fn(*args)
+            with signals_held():
+                return fn(*args)
         except OSError as exc:
             self._fail(exc)
 
@@ -193,8 +227,8 @@ class CaptureWriter:
                 except (AttributeError, ValueError):
                     pass
             self._file.close()
+            self._closed = True  # before a held signal is delivered at the end of _guard
         self._guard(finish)
-        self._closed = True
 
     def __enter__(self) -> "CaptureWriter":
         return self

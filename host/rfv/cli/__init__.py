@@ -46,6 +46,9 @@ def _on_sigterm(signum, frame):
 
 
 def main(argv: list[str] | None = None) -> int:
+    from rfv import children
+
+    children.from_env()  # started by another rfv command: die with it
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

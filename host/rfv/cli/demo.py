@@ -48,7 +48,11 @@ def _start_board(duration: float | None) -> tuple[subprocess.Popen, str]:
     window); returns the process and the port path it prints on its first line."""
     cmd = [sys.executable, "-c", "import sys; from rfv.cli import main; sys.exit(main(sys.argv[1:]))",
            "sil", "--realtime", "--scenario", "yaw-kick", "--duration", "0" if duration is None else f"{duration:g}"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    from rfv import children
+
+    # dies with this process however it ends (SIGKILL, a crash in Qt): rfv.children
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=children.child_env())
     line = proc.stdout.readline().strip()
     if not line.startswith("/dev/"):
         err = proc.stderr.read().strip().splitlines()

@@ -13,6 +13,9 @@ import sys
 from rfv.cli._paths import add_overwrite, atomic_output, output_file
 from rfv.errors import RfvError
 
+#: Longest finite --duration [s].
+MAX_DURATION_S = 86400.0
+
 IC_OPTIONS = (("--sigma0", "sigma0", "yaw sigma [rad]"), ("--sigma-dot0", "sigma_dot0", "yaw rate [rad/s]"),
               ("--alpha0", "alpha0", "pitch alpha [rad]"), ("--alpha-dot0", "alpha_dot0", "pitch rate [rad/s]"),
               ("--v0", "v0", "forward speed yF_dot [m/s]"))
@@ -50,6 +53,7 @@ def register(subparsers) -> None:
 
 
 def board_config_from_args(args):
+    from rfv.model.simulate import check_initial_state
     from rfv.sil import scenarios
 
     sc = scenarios.get(args.scenario)
@@ -61,11 +65,21 @@ def board_config_from_args(args):
         ics[dest] = v
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
+    if not 0 <= args.seed < 2**32:
+        raise RfvError(f"--seed must be 0..{2**32 - 1}, got {args.seed}")
     cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
                           tickfile=args.tickfile, block=1 if args.realtime else 25)
+    check_initial_state(cfg.s0, "initial")
     duration = sc.duration if args.duration is None else args.duration
     if not math.isfinite(duration) or duration < 0:
         raise RfvError(f"--duration must be >= 0 s, got {duration}")
+    from rfv.sil.board import PERIOD_S
+    if 0 < duration < PERIOD_S:
+        raise RfvError(f"--duration {duration:g} s is shorter than one {PERIOD_S * 1e3:g} ms period: "
+                       "nothing would be simulated")
+    if duration > MAX_DURATION_S:
+        raise RfvError(f"--duration must be at most {MAX_DURATION_S:g} s (a day; 0 runs until "
+                       f"interrupted), got {duration:g}")
     return cfg, duration
 
 

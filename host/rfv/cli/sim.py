@@ -78,6 +78,8 @@ def run(args) -> int:
                  f"alpha0={args.alpha0:g} rad, alpha_dot0={args.alpha_dot0:g} rad/s, v0={args.v0:g} m/s ({args.method})")
         with atomic_output(png) as tmp:
             plot_run(res, tmp, title)
+    for note in res.warnings:
+        print(f"rfv sim: warning: {note}", file=sys.stderr)
     if out is not None:
         print(f"rfv sim: {len(res.t)} samples of {args.duration:g} s ({args.method}, {res.nfev} rhs calls, "
               f"{res.wall_s:.2f} s) -> {out}" + (f", {png}" if png else ""))

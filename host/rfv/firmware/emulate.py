@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rfv import children
 from rfv.errors import RfvError
 from rfv.firmware import tickfile
 from rfv.firmware.build import BUILD, FIRMWARE, REPO, build_lock
@@ -248,7 +249,7 @@ def emulate(ticks: tickfile.TickFile | str | Path, mode: str = "recorded", image
                            f"{TICKS_CAPACITY} (split the recording)")
         cmd = qemu_command(img, path, out, mode, states=states)
         try:
-            proc = subprocess.run(cmd, capture_output=True, timeout=timeout)
+            proc = subprocess.run(cmd, capture_output=True, timeout=timeout, preexec_fn=children.preexec())
         except subprocess.TimeoutExpired:
             raise RfvError(f"the emulation did not finish within {timeout:.0f} s") from None
         status = proc.returncode
@@ -319,7 +320,7 @@ def profile(ticks: str | Path, image: Path | None = None, timeout: float = 600.0
         log = out / "exec.log"
         cmd = qemu_command(img, Path(ticks), out) + ["-d", "exec,nochain,in_asm", "-D", str(log)]
         try:
-            proc = subprocess.run(cmd, capture_output=True, timeout=timeout)
+            proc = subprocess.run(cmd, capture_output=True, timeout=timeout, preexec_fn=children.preexec())
         except subprocess.TimeoutExpired:
             raise RfvError(f"the profiled emulation did not finish within {timeout:.0f} s") from None
         if proc.returncode != 0:

@@ -64,6 +64,18 @@ KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Params))
 _POSITIVE = ("R", "L", "mB", "mW", "Ix", "Iy", "Iz", "Ixw", "Iyw", "g", "rr_eps")
 # Dissipation coefficients: zero switches the effect off, negative would pump energy in.
 _NON_NEGATIVE = ("mu_rr", "mu_visc", "CD")
+#: The range of each parameter this model is meant for (SI): a ground vehicle of the paper's
+#: kind, from a palm-sized robot to a car, on any planet with a solid surface. Values outside
+#: are refused: they are typos or unit mistakes (mm for m, g for kg), and at the extremes
+#: (R = 1e-300 m, g = 1e300 m/s^2) the equations divide by zero or the integration never ends.
+RANGES: dict[str, tuple[float, float, str]] = {
+    "R": (1e-3, 10.0, "m"), "L": (1e-3, 10.0, "m"), "mB": (1e-3, 1e4, "kg"),
+    "mW": (1e-4, 1e3, "kg"), "Ix": (1e-9, 1e5, "kg m^2"), "Iy": (1e-9, 1e5, "kg m^2"),
+    "Iz": (1e-9, 1e5, "kg m^2"), "Ixw": (1e-10, 1e4, "kg m^2"), "Iyw": (1e-10, 1e4, "kg m^2"),
+    "mu_rr": (0.0, 1.0, "-"), "mu_visc": (0.0, 1e3, "N m s"), "CD": (0.0, 1e3, "kg/m"),
+    "h": (-10.0, 10.0, "m"), "g": (0.1, 100.0, "m/s^2"), "rr_eps": (1e-6, 10.0, "m/s"),
+}
+_REL = 1e-9  # relative slack of the inequalities below (a thin disc meets Ixw = 2 Iyw exactly)
 
 
 def _check_values(values: dict, source: str) -> None:
@@ -79,6 +91,10 @@ def _check_values(values: dict, source: str) -> None:
     for key in _NON_NEGATIVE:
         if values[key] < 0:
             raise RfvError(f"{source}: parameter {key} must be >= 0, got {values[key]!r}")
+    for key, (lo, hi, unit) in RANGES.items():
+        if not lo <= values[key] <= hi:
+            raise RfvError(f"{source}: parameter {key} = {values[key]!r} {unit} is outside the "
+                           f"range of this model ({lo:g} to {hi:g} {unit})")
     # Eq. 9: the inertia about G, I_b - mB h^2 on the x and y axes, must stay positive.
     for key in ("Ix", "Iy"):
         if values[key] - values["mB"] * values["h"] ** 2 <= 0:
@@ -86,6 +102,33 @@ def _check_values(values: dict, source: str) -> None:
                 f"{source}: parameter {key} must exceed mB*h^2 = {values['mB'] * values['h'] ** 2:.6g}"
                 " (it is about b, Eq. 9)"
             )
+    _check_physical(values, source)
+
+
+def _check_physical(v: dict, source: str) -> None:
+    """Inequalities every rigid body and wheel meets (conventions "Parameters")."""
+    R, h, mB = v["R"], v["h"], v["mB"]
+    # G must lie within the wheels' reach: |h| >= R puts it on or below the ground at alpha = 0
+    # (h < 0) or lets the body touch the ground before it tips (h > 0).
+    if abs(h) >= R:
+        raise RfvError(f"{source}: |h| = {abs(h):g} m must be less than the wheel radius R = {R:g} m "
+                       "(the centre of mass would be at or below the ground)")
+    # Principal moments about G (Eq. 9: Ix, Iy are about b, Iz is unchanged by the shift along
+    # z_B) satisfy the triangle inequalities I1 + I2 >= I3.
+    ig = {"Ix": v["Ix"] - mB * h * h, "Iy": v["Iy"] - mB * h * h, "Iz": v["Iz"]}
+    for a, b, c in (("Ix", "Iy", "Iz"), ("Iy", "Iz", "Ix"), ("Ix", "Iz", "Iy")):
+        if ig[a] + ig[b] < ig[c] * (1 - _REL):
+            raise RfvError(f"{source}: the body's moments of inertia about its centre of mass "
+                           f"break the triangle inequality {a} + {b} >= {c} ({ig[a]:.6g} + "
+                           f"{ig[b]:.6g} < {ig[c]:.6g} kg m^2; Ix, Iy about G = about b - mB h^2)")
+    # A wheel is a body of revolution: axial <= 2 x diametral (equal for a flat disc), and its
+    # mass lies within radius R, so axial <= mW R^2 (equal for a thin rim).
+    if v["Ixw"] > 2 * v["Iyw"] * (1 + _REL):
+        raise RfvError(f"{source}: wheel moments break Ixw <= 2 Iyw ({v['Ixw']:.6g} > "
+                       f"2 x {v['Iyw']:.6g} kg m^2: axial at most twice diametral)")
+    if v["Ixw"] > v["mW"] * R * R * (1 + _REL):
+        raise RfvError(f"{source}: wheel axial moment Ixw = {v['Ixw']:.6g} kg m^2 exceeds mW R^2 = "
+                       f"{v['mW'] * R * R:.6g} kg m^2 (a wheel's mass lies within its radius)")
 
 
 def params_from_dict(values: dict, source: str = "parameters") -> Params:

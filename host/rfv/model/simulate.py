@@ -25,12 +25,63 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from rfv.errors import RfvError
-from rfv.model.dynamics import STATE_NAMES, Inputs, rhs, rolling_terms
+from rfv.model.dynamics import STATE_NAMES, STATE_UNITS, Inputs, normal_force, rhs, rolling_terms
 from rfv.model.params import Params
 
 METHODS = ("rk45", "dop853", "rk4")
 DEFAULT_RTOL = 1e-8
 INPUT_COLUMNS = Inputs._fields  # FyF MxF MyF MzF FzB
+
+#: Most output samples of one simulation (9 states + t as float64: 80 bytes each, 400 MB).
+MAX_SAMPLES = 5_000_000
+#: Bounds of the state (SI, radians): initial conditions beyond them are refused, and an
+#: integration whose state leaves them (or stops being finite) has diverged and is stopped.
+#: A rolling vehicle of this kind does not roll at 100 m/s nor spin at 1000 rad/s; the angles
+#: are bounded so that their float resolution stays below 1e-9 rad.
+STATE_LIMITS = {"x": 1e7, "y": 1e7, "sigma": 1e6, "alpha": 1e6, "theta1": 1e7, "theta2": 1e7,
+                "yF_dot": 100.0, "sigma_dot": 1000.0, "alpha_dot": 1000.0}
+#: Initial conditions are held to a tenth of STATE_LIMITS.
+INITIAL_FRACTION = 0.1
+#: rhs evaluations allowed per output sample of rk45/dop853 before the run is called stiff
+#: (a smooth run at rtol 1e-8 needs about 3-12 per 2 ms sample).
+MAX_NFEV_PER_SAMPLE = 2000
+
+
+class Diverged(RfvError):
+    """The integration left STATE_LIMITS or stopped being finite."""
+
+
+def check_initial_state(s0, what: str = "initial") -> list[float]:
+    """s0 (9 values, STATE_NAMES) as floats if finite and within INITIAL_FRACTION of
+    STATE_LIMITS; else RfvError naming the value and the bound."""
+    s0 = [float(v) for v in s0]
+    if len(s0) != len(STATE_NAMES):
+        raise RfvError(f"{what} state must be {len(STATE_NAMES)} numbers ({', '.join(STATE_NAMES)})")
+    for name, unit, v in zip(STATE_NAMES, STATE_UNITS, s0):
+        bound = STATE_LIMITS[name] * INITIAL_FRACTION
+        if not math.isfinite(v):
+            raise RfvError(f"{what} {name} must be a finite number, got {v!r}")
+        if abs(v) > bound:
+            raise RfvError(f"{what} {name} = {v:g} {unit} is beyond the model's range "
+                           f"(|{name}| <= {bound:g} {unit})")
+    return s0
+
+
+def check_samples(duration: float, dt: float) -> int:
+    """Output samples of a run of ``duration`` s every ``dt`` s; RfvError above MAX_SAMPLES."""
+    n = math.floor(duration / dt + 1e-9) + 1
+    if n > MAX_SAMPLES:
+        raise RfvError(f"duration {duration:g} s every dt {dt:g} s is {n:.3g} samples, more than "
+                       f"{MAX_SAMPLES:.3g} (about {MAX_SAMPLES * 80 / 1e6:.0f} MB): raise dt or "
+                       "shorten the duration")
+    return int(n)
+
+
+def _check_state(t: float, s) -> None:
+    for name, v in zip(STATE_NAMES, s):
+        if not (abs(v) <= STATE_LIMITS[name]):  # also catches NaN
+            raise Diverged(f"the integration diverged at t = {t:.6g} s: {name} = {v:.6g} "
+                           f"(beyond {STATE_LIMITS[name]:g}); stopped")
 
 
 def rk4_steps(s, dt: float, p: Params, n: int, u: Inputs | None = None, with_rates: bool = False):
@@ -164,6 +215,7 @@ class SimResult:
     nfev: int = 0
     wall_s: float = 0.0
     names: tuple[str, ...] = field(default=STATE_NAMES)
+    warnings: list = field(default_factory=list)  # one line each (e.g. ground_contact_note)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.states[:, self.names.index(name)]
@@ -203,11 +255,9 @@ def simulate(p: Params, s0, duration: float, dt: float = 0.002, method: str = "r
         raise RfvError(f"dt must be > 0 s and <= duration, got {dt!r}")
     if not (0 < rtol < 1):
         raise RfvError(f"rtol must be in (0, 1), got {rtol!r}")
-    s0 = [float(v) for v in s0]
-    if len(s0) != len(STATE_NAMES) or not all(math.isfinite(v) for v in s0):
-        raise RfvError(f"initial state must be {len(STATE_NAMES)} finite numbers ({', '.join(STATE_NAMES)})")
+    s0 = check_initial_state(s0)
     u_of_t = _input_function(inputs)
-    n_out = int(math.floor(duration / dt + 1e-9)) + 1
+    n_out = check_samples(duration, dt)
     t_out = np.arange(n_out) * dt
     bar = None
     if progress:
@@ -224,18 +274,31 @@ def simulate(p: Params, s0, duration: float, dt: float = 0.002, method: str = "r
             for i in range(1, n_out):
                 s = rk4_step(s, dt, p, u_of_t((i - 1) * dt))
                 out[i] = s
-                if bar is not None and i % 500 == 0:
-                    bar.update(500 * dt)
+                if i % 500 == 0:
+                    _check_state(i * dt, s)
+                    if bar is not None:
+                        bar.update(500 * dt)
+            _check_state((n_out - 1) * dt, s)
             nfev = 4 * (n_out - 1)
             states = out
         else:
             last = [0.0]
+            calls = [0]
+            max_calls = MAX_NFEV_PER_SAMPLE * n_out + 100_000
 
             def fun(t, y):
                 if bar is not None and t - last[0] > 0.01 * duration:
                     bar.update(t - last[0])
                     last[0] = t
-                return rhs(t, y.tolist(), p, u_of_t(t))
+                s = y.tolist()
+                calls[0] += 1
+                if calls[0] & 255 == 0:
+                    _check_state(t, s)
+                    if calls[0] > max_calls:
+                        raise Diverged(f"the integration is too stiff at t = {t:.6g} s (more than "
+                                       f"{MAX_NFEV_PER_SAMPLE} model evaluations per output "
+                                       "sample); stopped")
+                return rhs(t, s, p, u_of_t(t))
 
             sol = solve_ivp(fun, (0.0, t_out[-1]), s0, method="RK45" if method == "rk45" else "DOP853",
                             t_eval=t_out, rtol=rtol, atol=rtol * 1e-2 if atol is None else atol)
@@ -243,11 +306,43 @@ def simulate(p: Params, s0, duration: float, dt: float = 0.002, method: str = "r
                 raise RfvError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
             states = sol.y.T.copy()
             nfev = sol.nfev
+            for i in range(0, len(states), 500):
+                _check_state(t_out[i], states[i])
+            _check_state(t_out[-1], states[-1])
     finally:
         if bar is not None:
             bar.close()
-    return SimResult(t=t_out, states=states, params=p, method=method, nfev=nfev,
-                     wall_s=time.perf_counter() - start)
+    res = SimResult(t=t_out, states=states, params=p, method=method, nfev=nfev,
+                    wall_s=time.perf_counter() - start)
+    if inputs is not None:
+        note = ground_contact_note(res, u_of_t)
+        if note:
+            res.warnings.append(note)
+    return res
+
+
+#: Samples at which ground_contact_note evaluates the normal force, at most.
+CONTACT_CHECKS = 20_000
+
+
+def ground_contact_note(res: "SimResult", u_of_t) -> str | None:
+    """The rolling model (wheels on the ground, Eqs. 21-28) holds while the normal force of
+    Eq. 37 (rfv.model.dynamics.normal_force) is positive. Returns one line saying where it is
+    not (thrust FzB cos alpha at or above the weight), or None. Evaluated at every output
+    sample up to CONTACT_CHECKS samples, evenly spaced beyond that."""
+    n = len(res.t)
+    stride = max(1, -(-n // CONTACT_CHECKS))
+    idx = list(range(0, n, stride))
+    off = [i for i in idx if normal_force(res.states[i].tolist(), res.params, u_of_t(float(res.t[i]))) <= 0.0]
+    if not off:
+        return None
+    t0 = float(res.t[off[0]])
+    u = u_of_t(t0)
+    weight = (res.params.mB + 2 * res.params.mW) * res.params.g
+    span = min(len(off) * stride, n - 1) * (float(res.t[1] - res.t[0]) if n > 1 else 0.0)
+    return (f"the wheels leave the ground at t = {t0:.4g} s (normal force Eq. 37 is 0: FzB = "
+            f"{u.FzB:.4g} N against a weight of {weight:.4g} N) for {span:.4g} s of the run: the "
+            "rolling model does not hold there (its results are not the vehicle's)")
 
 
 def initial_state(sigma0: float = 0.0, sigma_dot0: float = 0.0, alpha0: float = 0.0,

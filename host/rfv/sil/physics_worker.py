@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing as mp
+import os
 
 import numpy as np
 
@@ -20,9 +21,12 @@ from rfv.sil.plant import TRUTH_COLUMNS, ModeEvent, Plant
 NCOL = len(TRUTH_COLUMNS)
 
 
-def _child(conn, params: dict, s0, scenario, period, substeps, block):
+def _child(conn, params: dict, s0, scenario, period, substeps, block, parent_pid=None):
+    from rfv import children
     from rfv.sil import scenarios
     from rfv.model.params import Params
+
+    children.die_with_parent(parent_pid)  # also if the parent is killed or crashes
 
     p = Params(**params)
     inputs = scenarios.get(scenario).inputs_for(p) if scenario else None
@@ -49,7 +53,7 @@ class PhysicsWorker:
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=False)
         self.proc = ctx.Process(target=_child, args=(child, dataclasses.asdict(params), list(s0), scenario,
-                                                     period, substeps, block), daemon=True)
+                                                     period, substeps, block, os.getpid()), daemon=True)
         self.proc.start()
         child.close()
         self.shape = (block, substeps + 1, NCOL)

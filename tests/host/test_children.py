@@ -1,0 +1,85 @@
+"""Child processes die with their parent: the simulated board `rfv demo` starts, the physics
+worker of `rfv sil`, however the parent ends (SIGTERM, SIGINT, SIGKILL, a crash)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from hostsupport import REPO, rfv_env
+
+# A parent that starts children the way the package does, prints their pids, then waits (or
+# crashes with os.abort, as Qt does on a fatal error).
+PARENT = r"""
+import os, sys, time
+from rfv.cli.demo import _start_board
+from rfv.model.params import load_params
+from rfv.sil import scenarios
+from rfv.sil.physics_worker import PhysicsWorker
+
+sc = scenarios.get("yaw-kick")
+board, path = _start_board(None)  # rfv sil --realtime onto a pty, until stopped
+pids = [board.pid]
+if sys.argv[1] in ("SIGKILL", "abort"):  # the ends no clean-up code sees
+    worker = PhysicsWorker(load_params(sc.params), sc.s0(), sc.name, 0.002, 1, 25)
+    worker.next_block()  # running
+    pids.append(worker.proc.pid)
+print(*pids, flush=True)
+if sys.argv[1] == "abort":
+    sys.stdin.readline()  # the test says when
+    os.abort()
+time.sleep(300)
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"  # a zombie has ended
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_children_end_when_the_parent_is_killed_or_crashes():
+    how = {"SIGTERM": signal.SIGTERM, "SIGINT": signal.SIGINT, "SIGKILL": signal.SIGKILL,
+           "abort": None}
+    parents = {name: subprocess.Popen([sys.executable, "-c", PARENT, name], stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                      env=rfv_env(), cwd=REPO)
+               for name in how}
+    kids = {}
+    try:
+        for name, p in parents.items():  # all four start at once (the slow part)
+            line = p.stdout.readline()
+            assert line.strip(), p.stderr.read()
+            kids[name] = [int(x) for x in line.split()]
+            assert all(_alive(k) for k in kids[name]), (name, kids[name], [_alive(k) for k in kids[name]])
+        for name, sig in how.items():
+            if sig is not None:
+                parents[name].send_signal(sig)
+            else:
+                parents[name].stdin.write("go\n")
+                parents[name].stdin.flush()
+        for p in parents.values():
+            p.wait(timeout=30)
+        end = time.monotonic() + 30
+        while time.monotonic() < end and any(_alive(k) for ks in kids.values() for k in ks):
+            time.sleep(0.1)
+        left = {name: [k for k in ks if _alive(k)] for name, ks in kids.items()}
+        assert left == {name: [] for name in how}
+        assert parents["abort"].returncode == -signal.SIGABRT
+    finally:
+        for p in parents.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        for ks in kids.values():  # our own children's children, by pid, if the test failed
+            for k in ks:
+                if _alive(k):
+                    os.kill(k, signal.SIGKILL)
