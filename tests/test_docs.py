@@ -2,9 +2,11 @@
 
 * No file points outside the repository (a path into a ``shared`` folder next to it, or a
   ``prompts`` folder that does not exist).
+* Code and docs carry no project history (team roles, issue numbers, commit hashes): that is
+  what git log is for.
 * docs/conventions.md: its parameter table has exactly the keys of rfv.model.params, and the
-  default VN-100 mounting and the NED -> I change it states are those of the firmware's default
-  configuration and of the simulated sensor.
+  default VN-100 mounting and the NED -> I change it states are those of the firmware (default
+  configuration, estimator) and of the simulated sensor.
 """
 
 from __future__ import annotations
@@ -42,6 +44,20 @@ def test_no_reference_outside_the_repository():
     assert not hits, "\n".join(hits)
 
 
+# Spelled with character classes so that this file does not match itself.
+HISTORY = re.compile(r"\b[e]ngineers? +\d|\b[o]wner: |\b[i]ssue *#?\d+\b|\b[c]ommit +[0-9a-f]{7,40}\b", re.I)
+HISTORY_FILES = (".py", ".md", ".cpp", ".hpp", ".h", ".toml", ".sh", ".cmake", ".ld", ".ini")
+
+
+def test_no_project_history_in_code_or_docs():
+    hits = []
+    for path in _text_files(HISTORY_FILES):
+        for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+            if HISTORY.search(line):
+                hits.append(f"{path.relative_to(REPO)}:{n}: {line.strip()}")
+    assert not hits, "\n".join(hits)
+
+
 def test_the_scan_sees_the_repository():
     # The scan above is only worth something if it reads the files it should.
     seen = {p.relative_to(REPO).as_posix() for p in _text_files((".py", ".md"))}
@@ -73,3 +89,8 @@ def test_stated_mounting_and_ned_change_match_the_code():
     assert init, "default mounting initializer not found in config.cpp"
     firmware = np.array([float(v.strip().rstrip("f")) for v in init.group(1).split(",")]).reshape(3, 3)
     np.testing.assert_array_equal(firmware, M)
+    est = (REPO / "firmware" / "core" / "src" / "estimator.cpp").read_text()
+    t = re.search(r"Mat3 enu_from_ned\(\) \{ return Mat3\{(\{\{[^;]*\}\})\}; \}", est)
+    assert t, "enu_from_ned() not found in estimator.cpp"
+    rows = ast.literal_eval(t.group(1).replace("{", "[").replace("}", "]"))
+    np.testing.assert_array_equal(np.array(rows, dtype=float), _matrix("T"))

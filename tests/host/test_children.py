@@ -26,7 +26,8 @@ sc = scenarios.get("yaw-kick")
 board, path = _start_board(None)  # rfv sil --realtime onto a pty, until stopped
 pids = [board.pid]
 if sys.argv[1] in ("SIGKILL", "abort"):  # the ends no clean-up code sees
-    worker = PhysicsWorker(load_params(sc.params), sc.s0(), sc.name, 0.002, 1, 25)
+    p = load_params(sc.params)
+    worker = PhysicsWorker(p, sc.s0(), sc.inputs_for(p), 0.002, 1, 25)
     worker.next_block()  # running
     pids.append(worker.proc.pid)
 print(*pids, flush=True)
