@@ -69,10 +69,10 @@ def test_builtin_sets_pass_and_ranges_hold_them():
 
 
 @pytest.mark.parametrize("args,message", [
-    (["sim", "--sigma-dot0", "1e6"], "initial sigma_dot = 1e+06 rad/s is beyond the model's range"),
-    (["sim", "--v0", "1e10"], "initial yF_dot = 1e+10 m/s is beyond the model's range"),
-    (["sil", "--sigma-dot0", "1e6"], "initial sigma_dot = 1e+06 rad/s is beyond the model's range"),
-    (["sil", "--v0", "1e10"], "initial yF_dot = 1e+10 m/s is beyond the model's range"),
+    (["sim", "--sigma-dot0", "1e6"], "initial state: sigma_dot = 1e+06 rad/s is beyond the model's range"),
+    (["sim", "--v0", "1e10"], "initial state: yF_dot = 1e+10 m/s is beyond the model's range"),
+    (["sil", "--sigma-dot0", "1e6"], "initial state: sigma_dot = 1e+06 rad/s is beyond the model's range"),
+    (["sil", "--v0", "1e10"], "initial state: yF_dot = 1e+10 m/s is beyond the model's range"),
     (["sim", "--duration", "1e9"], "is 5e+11 samples, more than 5e+06"),
     (["sim", "--dt", "1e-12"], "is 2e+13 samples, more than 5e+06"),
     (["sim", "--method", "rk4", "--dt", "1e-7", "--duration", "10"], "is 1e+08 samples, more than 5e+06"),

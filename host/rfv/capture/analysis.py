@@ -81,10 +81,13 @@ def capture_stats(cap: Capture, res: DecodeResult) -> dict:
     lost = [e for e in cap.link_events if e.kind == "lost"]
     back = [e for e in cap.link_events if e.kind == "reopened"]
     gap_s = sum(e.gap_s or 0.0 for e in back)
-    if len(lost) > len(back) and cap.raw.t_ns.size:  # lost and never back before the end
-        gap_s += max(0.0, (int(cap.raw.t_ns[-1]) - lost[-1].t_ns) / 1e9)
+    if len(lost) > len(back):  # lost and never back: without a port up to the end, which is
+        # the "closed" event of the recording (or the last thing recorded, if it was killed)
+        ends = [e.t_ns for e in cap.link_events] + ([int(cap.raw.t_ns[-1])] if cap.raw.t_ns.size else [])
+        gap_s += max(0.0, (max(ends) - lost[-1].t_ns) / 1e9)
     out["link_gaps"] = len(lost)
     out["link_gap_s"] = gap_s
+    out["board_changes"] = sum(1 for e in cap.link_events if e.kind == "board")
     # period and jitter from the board clock, over consecutive frames only (seq step 1)
     if n > 2:
         dt = np.diff(t)
@@ -136,7 +139,9 @@ def format_stats(s: dict) -> str:
         f"frames lost   {s['frames_lost']} (sequence gaps)"
         + (f"; {s['frames_lost_damage']} more in {s['damaged_stretches']} damaged stretch"
            f"{'es' if s['damaged_stretches'] != 1 else ''} of the file" if s['damaged_stretches'] else ""),
-        f"link gaps     {s['link_gaps']} ({s['link_gap_s']:.3f} s without a port)",
+        f"link gaps     {s['link_gaps']} ({s['link_gap_s']:.3f} s without a port)"
+        + (f"; {s['board_changes']} with another or a restarted board after it"
+           if s.get("board_changes") else ""),
         f"period        {s['period_s'] * us:.0f} us median (board clock, resolution "
         f"{s['t_board_resolution_s'] * us:.0f} us)",
         f"jitter        median {s['jitter_median_s'] * us:.0f} us, 99.9th percentile "

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from rfv.capture.reader import RawStream
+from rfv.errors import RfvError
 
 #: Longest single sleep (s) of a replay read, so a reader thread can be stopped promptly.
 MAX_WAIT = 0.05
@@ -59,13 +60,26 @@ class ReplaySource:
 def replay_to_port(raw: RawStream, port, speed: float = 1.0) -> tuple[int, float]:
     """Write every received message to `port` (pyserial object) at its original time
     (scaled by 1/speed). Returns (bytes written, seconds taken)."""
+    import queue
+
+    import serial
+
     src = ReplaySource(raw, speed)
     start = time.monotonic()
     written = 0
-    while not src.at_end:
-        data = src.read()
-        if data:
-            port.write(data)
-            written += len(data)
-    port.flush()
+    name = getattr(port, "port", None) or getattr(port, "name", "the port")
+    try:
+        while not src.at_end:
+            data = src.read()
+            if data:
+                port.write(data)
+                written += len(data)
+        port.flush()
+    except (queue.Full, serial.SerialTimeoutException):
+        # pyserial's loop:// raises queue.Full where a device raises SerialTimeoutException
+        raise RfvError(f"writing to {name} timed out after {written} of {len(raw.data)} bytes: "
+                       "nobody is reading the other end (its buffer is full)") from None
+    except (serial.SerialException, OSError) as exc:
+        raise RfvError(f"writing to {name} failed after {written} of {len(raw.data)} bytes: "
+                       f"{exc}") from None
     return written, time.monotonic() - start

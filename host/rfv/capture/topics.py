@@ -14,7 +14,8 @@
                 the other board-to-host messages, decoded, JSON as above (schemas
                 "rfv.Status", "rfv.Ack", "rfv.Config").
 /rfv/link       link events (JSON, schema "rfv.LinkEvent"): opened, lost, reopened (with the
-                gap in seconds), closed.
+                gap in seconds), closed, board (the board after a gap is not the one before
+                it, or it restarted: rfv.capture.continuity; detail says why).
 A metadata record "rfv.recording" holds port, baud, rfv version, protocol version and the
 host start time.
 """
@@ -39,7 +40,7 @@ LINK_SCHEMA = {
     "description": "A change of the serial link state, host clock.",
     "type": "object",
     "properties": {
-        "kind": {"type": "string", "enum": ["opened", "lost", "reopened", "closed"]},
+        "kind": {"type": "string", "enum": ["opened", "lost", "reopened", "closed", "board"]},
         "t_ns": {"type": "integer", "description": "host time, ns since the Unix epoch"},
         "port": {"type": "string"},
         "detail": {"type": "string"},

@@ -45,6 +45,8 @@ class _Stop(Exception):
 
 def run(args) -> int:
     from rfv.capture import CaptureWriter
+    from rfv.capture.continuity import BoardContinuity
+    from rfv.transport.events import LinkEvent
     from rfv.live.window import WRONG_BAUD_BYTES, wrong_baud_message
     from rfv.protocol.stream import StreamDecoder
 
@@ -52,6 +54,7 @@ def run(args) -> int:
         raise RfvError(f"output {args.output} must end in .mcap")
     pending: list = []
     writer = None
+    continuity = BoardContinuity()
 
     def on_event(event):
         if writer is None:
@@ -62,6 +65,7 @@ def run(args) -> int:
             print(f"rfv record: link lost on {event.port}: {event.detail}; waiting for it to "
                   "come back", file=sys.stderr)
         elif event.kind == "reopened":
+            continuity.reopened()
             print(f"rfv record: link back on {event.port} after {event.gap_s:.2f} s",
                   file=sys.stderr)
 
@@ -83,6 +87,7 @@ def run(args) -> int:
     last_line = start
     warned = False
     stopped_by = "duration"
+    board_changes = 0
     show = sys.stderr.isatty() and not args.quiet
     try:
         try:
@@ -91,7 +96,14 @@ def run(args) -> int:
                 if data:
                     t_ns = port.receive_ns
                     writer.write_raw(t_ns, data)
-                    writer.write_frames(t_ns, decoder.feed(data))
+                    frames = decoder.feed(data)
+                    writer.write_frames(t_ns, frames)
+                    note = continuity.frames(t_ns, frames)
+                    if note:
+                        board_changes += 1
+                        writer.write_event(LinkEvent("board", t_ns, args.port, note))
+                        print(f"rfv record: warning: {note} (marked in the capture)",
+                              file=sys.stderr)
                     if (not warned and decoder.frames == 0
                             and port.bytes_received >= WRONG_BAUD_BYTES):
                         warned = True
@@ -121,6 +133,7 @@ def run(args) -> int:
     print(f"recorded {elapsed:.1f} s from {args.port}: {port.bytes_received} bytes, "
           f"{decoder.frames} frames ({decoder.frames / elapsed if elapsed else 0:.1f}/s), "
           f"{decoder.crc_failures} CRC failures, {decoder.seq_gaps} frames lost, "
-          f"{gaps} link gaps -> {args.output}"
+          f"{gaps} link gaps" + (f", {board_changes} board changes" if board_changes else "")
+          + f" -> {args.output}"
           + (" (stopped)" if stopped_by == "signal" else ""))
     return 0

@@ -69,7 +69,7 @@ def board_config_from_args(args):
         raise RfvError(f"--seed must be 0..{2**32 - 1}, got {args.seed}")
     cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
                           tickfile=args.tickfile, block=1 if args.realtime else 25)
-    check_initial_state(cfg.s0, "initial")
+    check_initial_state(cfg.s0)
     duration = sc.duration if args.duration is None else args.duration
     if not math.isfinite(duration) or duration < 0:
         raise RfvError(f"--duration must be >= 0 s, got {duration}")

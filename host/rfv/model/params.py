@@ -48,10 +48,18 @@ class Params:
     rr_eps: float
 
     def replace(self, **changes: float) -> "Params":
-        """A copy with some values changed (validated like a loaded file)."""
+        """A copy with some values changed: numbers, signs and Eq. 9 checked as in a loaded
+        file, not the physical ranges and inequalities (`check_physical`), so that a test or a
+        fit may explore sets no vehicle has."""
         new = dataclasses.replace(self, **changes)
-        _check_values(dataclasses.asdict(new), "replace()")
+        _check_values(dataclasses.asdict(new), "replace()", physical=False)
         return new
+
+    def check_physical(self, source: str = "parameters") -> "Params":
+        """This set if it passes every check of a loaded file (ranges, |h| < R, inertia
+        triangle inequalities, wheel moments); else RfvError."""
+        _check_values(dataclasses.asdict(self), source)
+        return self
 
     def without_dissipation(self) -> "Params":
         """The same vehicle with mu_rr = mu_visc = CD = 0 (a conservative system)."""
@@ -78,7 +86,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
 _REL = 1e-9  # relative slack of the inequalities below (a thin disc meets Ixw = 2 Iyw exactly)
 
 
-def _check_values(values: dict, source: str) -> None:
+def _check_values(values: dict, source: str, physical: bool = True) -> None:
     for key in KEYS:
         v = values[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -91,18 +99,26 @@ def _check_values(values: dict, source: str) -> None:
     for key in _NON_NEGATIVE:
         if values[key] < 0:
             raise RfvError(f"{source}: parameter {key} must be >= 0, got {values[key]!r}")
+    if not physical:
+        for key in ("Ix", "Iy"):
+            _check_eq9(values, key, source)
+        return
     for key, (lo, hi, unit) in RANGES.items():
         if not lo <= values[key] <= hi:
             raise RfvError(f"{source}: parameter {key} = {values[key]!r} {unit} is outside the "
                            f"range of this model ({lo:g} to {hi:g} {unit})")
-    # Eq. 9: the inertia about G, I_b - mB h^2 on the x and y axes, must stay positive.
     for key in ("Ix", "Iy"):
-        if values[key] - values["mB"] * values["h"] ** 2 <= 0:
-            raise RfvError(
-                f"{source}: parameter {key} must exceed mB*h^2 = {values['mB'] * values['h'] ** 2:.6g}"
-                " (it is about b, Eq. 9)"
-            )
+        _check_eq9(values, key, source)
     _check_physical(values, source)
+
+
+def _check_eq9(values: dict, key: str, source: str) -> None:
+    # Eq. 9: the inertia about G, I_b - mB h^2 on the x and y axes, must stay positive.
+    if values[key] - values["mB"] * values["h"] ** 2 <= 0:
+        raise RfvError(
+            f"{source}: parameter {key} must exceed mB*h^2 = {values['mB'] * values['h'] ** 2:.6g}"
+            " (it is about b, Eq. 9)"
+        )
 
 
 def _check_physical(v: dict, source: str) -> None:

@@ -51,18 +51,18 @@ class Diverged(RfvError):
     """The integration left STATE_LIMITS or stopped being finite."""
 
 
-def check_initial_state(s0, what: str = "initial") -> list[float]:
+def check_initial_state(s0) -> list[float]:
     """s0 (9 values, STATE_NAMES) as floats if finite and within INITIAL_FRACTION of
     STATE_LIMITS; else RfvError naming the value and the bound."""
     s0 = [float(v) for v in s0]
     if len(s0) != len(STATE_NAMES):
-        raise RfvError(f"{what} state must be {len(STATE_NAMES)} numbers ({', '.join(STATE_NAMES)})")
+        raise RfvError(f"initial state must be {len(STATE_NAMES)} numbers ({', '.join(STATE_NAMES)})")
     for name, unit, v in zip(STATE_NAMES, STATE_UNITS, s0):
         bound = STATE_LIMITS[name] * INITIAL_FRACTION
         if not math.isfinite(v):
-            raise RfvError(f"{what} {name} must be a finite number, got {v!r}")
+            raise RfvError(f"initial state: {name} must be a finite number, got {v!r}")
         if abs(v) > bound:
-            raise RfvError(f"{what} {name} = {v:g} {unit} is beyond the model's range "
+            raise RfvError(f"initial state: {name} = {v:g} {unit} is beyond the model's range "
                            f"(|{name}| <= {bound:g} {unit})")
     return s0
 

@@ -14,7 +14,9 @@ class LinkEvent:
     """One change of the link state.
 
     kind:   "opened" (first open), "lost" (read failed: unplugged, pty closed, socket dropped),
-            "reopened" (port is back after a loss), "closed" (end of the recording).
+            "reopened" (port is back after a loss), "closed" (end of the recording),
+            "board" (the board heard after a gap is not the one before it, or it restarted;
+            rfv.capture.continuity).
     t_ns:   host time of the event, nanoseconds since the Unix epoch (time.time_ns).
     port:   the port path or URL.
     detail: one line: the error that ended the link, or the settings it was opened with.
