@@ -11,7 +11,8 @@ import time
 
 import pytest
 
-from hostsupport import REPO, rfv_env
+from hostsupport import REPO, record_bytes, rfv_env, rfv_start
+from hostframes import stream_bytes
 
 # A parent that starts children the way the package does, prints their pids, then waits (or
 # crashes with os.abort, as Qt does on a fatal error).
@@ -84,3 +85,18 @@ def test_children_end_when_the_parent_is_killed_or_crashes():
             for k in ks:
                 if _alive(k):
                     os.kill(k, signal.SIGKILL)
+
+
+def test_sigterm_ends_a_command_running_the_qt_window(tmp_path):
+    """SIGTERM in the Qt event loop closes the window (a Python exception raised in a Qt slot
+    would only be printed and the window would go on)."""
+    cap = tmp_path / "r.mcap"
+    record_bytes(cap, stream_bytes(10000))  # 20 s at speed 1
+    proc = rfv_start("replay", str(cap), "--speed", "1")
+    time.sleep(8)  # the window is up and replaying (a busy machine: generous)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "rfv replay: terminated" and "Traceback" not in err
+    assert out.startswith("replayed ")

@@ -44,21 +44,43 @@ _HELD = (signal.SIGINT, signal.SIGTERM)
 @contextlib.contextmanager
 def signals_held():
     """Hold SIGINT and SIGTERM during the block and deliver them after it (main thread only:
-    Python runs signal handlers there, so no other thread is interrupted by them)."""
+    Python runs signal handlers there, so no other thread is interrupted by them). The holding
+    handler forwards to the caller's handler once the block is over, so a signal handled while
+    the handlers are being put back is delivered, never lost."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     pending: list[int] = []
-    old = {}
+    active = [True]
+    old: dict = {}
+
+    def hold(signum, frame):
+        if active[0]:
+            pending.append(signum)
+        else:
+            _deliver(signum, frame, old)
+
     try:
         for s in _HELD:
-            old[s] = signal.signal(s, lambda signum, frame: pending.append(signum))
+            old[s] = signal.getsignal(s)
+            signal.signal(s, hold)
         yield
     finally:
+        active[0] = False
         for s, h in old.items():
-            signal.signal(s, h)
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
         if pending:
-            signal.raise_signal(pending[0])  # now, with the handler the caller had
+            _deliver(pending[0], None, old)  # now, with the handler the caller had
+
+
+def _deliver(signum: int, frame, old: dict) -> None:
+    """Act on `signum` as the handler in `old` would (a Python callable, ignore or default)."""
+    h = old.get(signum)
+    if callable(h):
+        h(signum, frame)
+    elif h == signal.SIG_DFL:
+        signal.signal(signum, signal.SIG_DFL)
+        signal.raise_signal(signum)
 
 
 class CaptureWriter:

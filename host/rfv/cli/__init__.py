@@ -41,7 +41,33 @@ class Terminated(KeyboardInterrupt):
     recording closed)."""
 
 
+_terminated = [False]
+
+
+def terminated() -> bool:
+    """True once SIGTERM has asked this command to end (see _on_sigterm)."""
+    return _terminated[0]
+
+
+def _in_qt_loop(frame) -> bool:
+    """True when `frame` runs inside a Qt event loop (a slot called from app.exec()): Qt would
+    print an exception raised there and go on."""
+    while frame is not None:
+        if frame.f_code.co_name == "run_live" and frame.f_globals.get("__name__") == "rfv.live.window":
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _on_sigterm(signum, frame):
+    _terminated[0] = True
+    if _in_qt_loop(frame):
+        from pyqtgraph.Qt import QtWidgets
+        app = QtWidgets.QApplication.instance()
+        if app is not None:
+            app.closeAllWindows()  # the window closes as if by its close button (recorder too)
+            app.quit()
+            return
     raise Terminated()
 
 
@@ -55,12 +81,15 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     old_term = None
+    _terminated[0] = False
     try:
         old_term = signal.signal(signal.SIGTERM, _on_sigterm)
     except ValueError:  # not the main thread (main() called from a worker thread)
         pass
     try:
         status = args.func(args)
+        if terminated():  # a window closed by SIGTERM: the command ended early
+            raise Terminated()
     except RfvError as exc:
         print(f"rfv {args.command}: {exc}", file=sys.stderr)
         return 2

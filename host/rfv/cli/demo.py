@@ -84,6 +84,9 @@ def run(args) -> int:
         try:
             window = run_live(port, window_s=10.0, recorder=writer, title=f"rfv demo: simulated board on {path}",
                               duration=HEADLESS_S if headless else None, screenshot=str(shot))
+            from rfv.cli import Terminated, terminated
+            if terminated():  # SIGTERM closed the window: stop here (board stopped below)
+                raise Terminated()
         finally:
             port.close()
             writer.close()
