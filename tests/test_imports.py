@@ -98,7 +98,9 @@ def test_imports_between_subpackages_run_down_the_layers():
                 seen.add((src, dst))
                 if (src, dst) not in KNOWN_UPWARD:
                     upward.append(f"{path.relative_to(REPO)}:{line}: rfv.{src} (rank {rs}) imports {name} (rank {rd})")
-    assert not upward, "\n".join(upward)
+    hint = ("\n(an arrow up the layers; if the layering itself is meant to change, give the"
+            " subpackage its rank in RANKS of tests/test_imports.py)")
+    assert not upward, "\n".join(upward) + hint
 
 
 def test_hil_holds_only_tests_and_only_rfv_is_installed():
