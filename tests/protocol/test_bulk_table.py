@@ -177,6 +177,14 @@ def _random_walk_raw(rng, n):
     return raw
 
 
+def _consistent_seq(rng, raw, n):
+    """Sequence numbers stepping 1..3 frames, and t_board stepping 2 ms per frame with them (the
+    timeline checks the two against each other); returns the seq wire values."""
+    steps = rng.integers(1, 4, n)
+    raw["t_board"] = (np.cumsum(steps) * 20) % 65536
+    return np.cumsum(steps) & 0xFF
+
+
 def test_table_unwraps_across_its_internal_chunks():
     """telemetry_table works in chunks of rows; a long random walk through many wraps gives
     exactly the whole-column unwrap_counts result."""
@@ -184,7 +192,7 @@ def test_table_unwraps_across_its_internal_chunks():
     n = 3 * table._CHUNK + 123
     raw = _random_walk_raw(rng, n)
     raw["flags"] = raw["flags"] & ~RESTART_MASK  # no board restarts here (next test)
-    seq = np.cumsum(rng.integers(1, 4, n)) & 0xFF
+    seq = _consistent_seq(rng, raw, n)
     t = table.telemetry_table(raw, seq)
     assert np.array_equal(t["seq"], table.unwrap_counts(seq, 256, "seq"))
     for f in g.MESSAGES["Telemetry"].fields:
@@ -203,7 +211,7 @@ def test_table_unwraps_each_boot_segment_across_its_internal_chunks():
     flags = raw["flags"] & ~RESTART_MASK
     flags[starts] |= RESTART_MASK
     raw["flags"] = flags
-    seq = np.cumsum(rng.integers(1, 4, n)) & 0xFF
+    seq = _consistent_seq(rng, raw, n)
     t = table.telemetry_table(raw, seq)
     bounds = starts[1:] + [n]
     assert np.bincount(t["boot"]).tolist() == [b - a for a, b in zip([0] + starts[1:], bounds)]

@@ -29,7 +29,8 @@ def decode_capture(cap: Capture) -> DecodeResult:
     """Decode every received byte of `cap` (rfv.protocol.bulk.decode_bytes). Raises RfvError
     if there are bytes but not one valid frame (the recording ran at the wrong baud rate)."""
     data = cap.raw.data
-    res = decode_bytes(data)
+    # the host receive clock resolves gaps longer than the frames' own counters can tell
+    res = decode_bytes(data, host_time=lambda off: cap.raw.host_time_ns(off) * 1e-9)
     if res.frames == 0 and len(data) >= MIN_BYTES_FOR_BAUD_CHECK:
         baud = cap.metadata.get("baud", "?")
         raise RfvError(f"{cap.path}: {wrong_baud_hint(len(data), baud)} (recorded at {baud} "
@@ -41,8 +42,12 @@ def table_with_host_time(cap: Capture, res: DecodeResult) -> np.ndarray:
     """The telemetry table plus `t_host` [s since the Unix epoch]: host receive time of the
     read that delivered each frame's last byte."""
     table = res.telemetry
-    offsets = res.telemetry_offsets if res.telemetry_offsets is not None else np.zeros(0)
-    t_host = cap.raw.host_time_ns(np.asarray(offsets, dtype=np.int64) + _TEL_FRAME - 1) * 1e-9
+    if res.telemetry_ends is not None:
+        ends = res.telemetry_ends
+    else:
+        offsets = res.telemetry_offsets if res.telemetry_offsets is not None else np.zeros(0)
+        ends = np.asarray(offsets, dtype=np.int64) + _TEL_FRAME - 1
+    t_host = cap.raw.host_time_ns(np.asarray(ends, dtype=np.int64)) * 1e-9
     names = list(table.dtype.names)
     size = table.dtype.itemsize
     dtype = np.dtype({"names": names + ["t_host"],
@@ -74,7 +79,9 @@ def capture_stats(cap: Capture, res: DecodeResult) -> dict:
     # Sequence gaps across a damaged stretch of the file are capture damage, not radio loss:
     # the damage's own count (exact from the chunk index, else estimated) is taken out.
     damage = cap.samples_lost
-    out["frames_lost"] = max(0, int(res.seq_gaps) - damage)
+    out["frames_lost"] = max(0, int(res.frames_lost) - damage)
+    out["samples_lost"] = int(res.samples_lost)  # from board time / sample index (timeline)
+    out["unresolved_gaps"] = int(res.unresolved_gaps)
     out["frames_lost_damage"] = int(damage)
     out["damaged_stretches"] = len(cap.damages)
     out["rate_hz"] = (n - 1) / out["board_span_s"] if out["board_span_s"] > 0 else 0.0
@@ -136,6 +143,8 @@ def format_stats(s: dict) -> str:
         f"frames lost   {s['frames_lost']} (sequence gaps)"
         + (f"; {s['frames_lost_damage']} more in {s['damaged_stretches']} damaged stretch"
            f"{'es' if s['damaged_stretches'] != 1 else ''} of the file" if s['damaged_stretches'] else ""),
+        f"samples lost  {s['samples_lost']} (board time and sample index)"
+        + (f"; {s['unresolved_gaps']} gaps of unknown length (column unresolved)" if s['unresolved_gaps'] else ""),
         f"link gaps     {s['link_gaps']} ({s['link_gap_s']:.3f} s without a port)",
         f"period        {s['period_s'] * us:.0f} us median (board clock, resolution "
         f"{s['t_board_resolution_s'] * us:.0f} us)",

@@ -83,30 +83,35 @@ class SampleEncoder:
         if event.kind in ("opened", "reopened"):
             self._anchor = None
 
-    def telemetry_rows(self, frames):
-        """Table rows of the Telemetry frames in `frames` (continuous across calls)."""
-        return self._acc.feed(frames)
+    def telemetry_rows(self, frames, t_host_s: float | None = None):
+        """Table rows of the telemetry rows in `frames` (Telemetry frames, batch samples;
+        continuous across calls); t_host_s: their host receive time [s]."""
+        return self._acc.feed(frames, t_host_s)
 
     def encode(self, frames, t_ns: int, table=None) -> list[tuple[str, bytes, int]]:
         """[(message name, JSON bytes, publish_ns)] for `frames` completed at host time
         `t_ns`; `table`: their telemetry rows if already computed (telemetry_rows)."""
         if table is None:
-            table = self.telemetry_rows(frames)
+            table = self.telemetry_rows(frames, t_ns * 1e-9)
         out = []
         names = table.dtype.names
         k = 0
         for fr in frames:
-            if fr.name == "Telemetry":
-                row = table[k]
-                k += 1
-                obj = {c: row[c].item() for c in names}
-                t_board = obj["t_board"]
-                if self._anchor is None:
-                    self._anchor = (t_ns, t_board)
-                publish_ns = self._anchor[0] + int(round((t_board - self._anchor[1]) * 1e9))
-                if abs(publish_ns - t_ns) > 1_000_000_000:
-                    self._anchor = (t_ns, t_board)
-                    publish_ns = t_ns
+            if fr.name == "Telemetry" or fr.batch is not None:
+                # one Telemetry sample per table row (a batch frame carries several)
+                for _ in range(1 if fr.batch is None else fr.batch.count):
+                    row = table[k]
+                    k += 1
+                    obj = {c: row[c].item() for c in names}
+                    t_board = obj["t_board"]
+                    if self._anchor is None:
+                        self._anchor = (t_ns, t_board)
+                    publish_ns = self._anchor[0] + int(round((t_board - self._anchor[1]) * 1e9))
+                    if abs(publish_ns - t_ns) > 1_000_000_000:
+                        self._anchor = (t_ns, t_board)
+                        publish_ns = t_ns
+                    out.append(("Telemetry", json.dumps(obj, separators=(",", ":")).encode(), publish_ns))
+                continue
             else:
                 obj = {"seq": fr.seq}
                 obj.update({k2: (int(v) if isinstance(v, int) else v)

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from rfv.protocol import generated as g
-from rfv.protocol.table import TELEMETRY_DTYPE, telemetry_table, unwrap_counts
+from rfv.protocol.table import TELEMETRY_DTYPE, frame_rows, telemetry_table, unwrap_counts
+from rfv.protocol.timeline import Timeline
 
 _TEL = g.MESSAGES["Telemetry"]
 _WRAP = [(f.name, f.span, f.unwrap) for f in _TEL.fields if f.wrap]
@@ -21,33 +22,35 @@ _RESTART_BIT = g.BITS["TelemetryFlags"]["streaming_restarted"]
 
 
 class TelemetryAccumulator:
-    """feed(frames) -> table rows (rfv.protocol.table.TELEMETRY_DTYPE) of their Telemetry
-    frames, continuous with every earlier call. `reset()` after a link gap is not needed:
-    the unwrap takes the shortest step, as the bulk decoder does over the same bytes. A frame
-    flagged streaming_restarted (board reboot; not the stream's first frame) starts a new boot
-    segment: `boot` counts up and the unwrap starts afresh there, as in telemetry_table."""
+    """feed(frames[, t_host_s]) -> table rows (rfv.protocol.table.TELEMETRY_DTYPE) of their
+    telemetry rows (Telemetry frames, and every sample of TelemetryBatch frames), continuous with
+    every earlier call: the angles' unwrap and the timeline (board time, seq, index, losses:
+    rfv.protocol.timeline) carry over, so the rows equal those of tabling the whole stream at once.
+    `t_host_s`: host receive time of these frames [s] (resolves gaps in Telemetry frames). A row
+    flagged streaming_restarted (board reboot; not the stream's first) starts a new boot segment:
+    `boot` counts up and the unwrap starts afresh there, as in telemetry_table."""
 
     def __init__(self) -> None:
-        self._last: dict[str, tuple[int, int]] | None = None  # name -> (wire, unwrapped)
+        self._last: dict[str, tuple[int, int]] | None = None  # angle name -> (wire, unwrapped)
         self._boot = 0  # boot segment of the last row
+        self._timeline = Timeline()
 
-    def feed(self, frames) -> np.ndarray:
-        tel = [fr for fr in frames if fr.msg_id == _TEL.id]
-        if not tel:
+    def feed(self, frames, t_host_s: float | None = None) -> np.ndarray:
+        a = frame_rows(frames, None if t_host_s is None else [t_host_s] * len(frames))
+        raw = a["raw"]
+        n = len(a["seq"])
+        if not n:
             return np.zeros(0, dtype=TELEMETRY_DTYPE)
-        raw = {f.name: np.array([fr.raw[f.name] for fr in tel],
-                                dtype=np.float64 if f.type == "f32" else np.int64)
-               for f in _TEL.fields}
-        seq = np.array([fr.seq for fr in tel], dtype=np.int64)
         restart = (raw[_FLAGS] >> _RESTART_BIT) & 1
         if self._last is None:
-            restart[0] = 0  # the stream's first frame starts boot 0
+            restart[0] = 0  # the stream's first row starts boot 0
         starts = np.flatnonzero(restart).tolist()
-        cols = [(name, span, mode) for name, span, mode in _WRAP] + [("seq", 256, "seq")]
-        values = dict(raw, seq=seq)
+        values = dict(raw)
         last = self._last or {}
         new_last = {}
-        for name, span, mode in cols:
+        for name, span, mode in _WRAP:
+            if name == "t_board":
+                continue
             col = values[name]
             out = np.empty(len(col), dtype=np.int64)
             for k, (lo, hi) in enumerate(zip([0, *starts], [*starts, len(col)])):
@@ -62,10 +65,12 @@ class TelemetryAccumulator:
                     out[lo:hi] = unwrap_counts(piece, span, mode)
             new_last[name] = (int(col[-1]), int(out[-1]))
             values[name] = out
+        first_call = self._last is None
         self._last = new_last
-        seq_unwrapped = values.pop("seq")
-        table = telemetry_table(values, seq_unwrapped)
-        boot = self._boot + np.cumsum(restart)
-        table["boot"] = boot
-        self._boot = int(boot[-1])
+        if first_call:
+            values[_FLAGS] = raw[_FLAGS]
+        table = telemetry_table(values, a["seq"], wide=a["wide"], index=a["index"],
+                                decimation=a["decimation"], first=a["first"], t_host=a["t_host"],
+                                timeline=self._timeline, boot0=self._boot, continues=not first_call)
+        self._boot = int(table["boot"][-1])
         return table

@@ -147,9 +147,10 @@ class CaptureWriter:
             self.raw_messages += 1
         self.maybe_flush()
 
-    def telemetry_rows(self, frames):
-        """Table rows of the Telemetry frames (pass them back to write_frames)."""
-        return self._encoder.telemetry_rows(frames)
+    def telemetry_rows(self, frames, t_host_s: float | None = None):
+        """Table rows of the telemetry in `frames` (pass them back to write_frames); t_host_s:
+        their host receive time [s]."""
+        return self._encoder.telemetry_rows(frames, t_host_s)
 
     def write_event(self, event: LinkEvent) -> None:
         """A link event; flushed at once so a gap is on disk even if the host dies next.

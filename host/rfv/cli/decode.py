@@ -46,7 +46,10 @@ def _read_input(path: Path) -> bytes:
 
 
 def run(args) -> int:
+    import sys
+
     from rfv.protocol import bulk
+    from rfv.protocol.generated import TELEMETRY_ID
     from rfv.protocol.table import check_path, write_table
 
     src = Path(args.input)
@@ -58,7 +61,10 @@ def run(args) -> int:
         raise RfvError(
             f"{src}: no valid RFV frame in {len(data)} bytes ({result.crc_failures} CRC failures, "
             f"{result.bytes_discarded} bytes discarded): not a capture, or truncated")
-    counts = Counter({"Telemetry": len(result.telemetry), "Status": len(result.status)})
+    single = len(result.telemetry) if not result.batch_frames else \
+        sum(1 for i in result.ids.tolist() if i == TELEMETRY_ID)
+    counts = Counter({"Telemetry": single, "TelemetryBatch": result.batch_frames,
+                      "Status": len(result.status)})
     counts.update(o["name"] for o in result.other)
     kinds = ", ".join(f"{n} {k}" for k, n in counts.items() if n)
     form = "XBee API frames" if result.mode == "api" else "plain byte stream"
@@ -68,6 +74,12 @@ def run(args) -> int:
     print(f"sequence gaps: {result.seq_gaps} frames lost")
     print(f"board restarts: {result.restarts}" + (" (table column boot numbers the segments)" if result.restarts else ""))
     print(f"bytes discarded: {result.bytes_discarded}")
+    print(f"telemetry samples: {len(result.telemetry)}, {result.samples_lost} lost"
+          + (f", {result.unresolved_gaps} gaps unresolved" if result.unresolved_gaps else ""))
+    if result.unresolved_gaps:
+        print(f"warning: {src}: {result.unresolved_gaps} gaps whose length the frames cannot tell "
+              "(no host clock in a raw stream; table column unresolved = 1, lost = -1; the board "
+              "time after them may be off by multiples of 6.5536 s)", file=sys.stderr)
     write_table(out, result.telemetry)
     print(f"wrote {out} ({len(result.telemetry)} rows, {len(result.telemetry.dtype.names)} columns)")
     return 0

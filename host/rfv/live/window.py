@@ -136,7 +136,7 @@ class _Ingest(threading.Thread):
                 frames = dec.feed(data)
                 if not frames:
                     continue
-                table = rows_of(frames)
+                table = rows_of(frames, t_ns * 1e-9)
                 if rec is not None:
                     rec.write_frames(t_ns, frames, table)
                 if len(table):

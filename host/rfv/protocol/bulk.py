@@ -66,10 +66,15 @@ class DecodeResult:
     bytes_discarded: int = 0
     mode: str = "plain"
     api_frames: int = 0
-    telemetry_offsets: np.ndarray | None = None  # input offsets of the telemetry frames
+    telemetry_offsets: np.ndarray | None = None  # input offset of the frame of each telemetry row
     ids: np.ndarray | None = None  # msg_id of every frame taken, in order
     seqs: np.ndarray | None = None  # seq of every frame taken, in order
     restarts: int = 0  # board restarts (stream.py's rule)
+    telemetry_ends: np.ndarray | None = None  # input offset of the last byte of each row's frame
+    samples_lost: int = 0  # telemetry samples lost in resolved gaps (table column `lost`)
+    unresolved_gaps: int = 0  # gaps whose length could not be resolved (column `unresolved`)
+    batch_frames: int = 0  # TelemetryBatch frames (their samples are rows of `telemetry`)
+    frames_lost: int = 0  # seq_gaps plus the whole turns of seq the timeline found in gaps
 
 
 def greedy_select(start: np.ndarray, end: np.ndarray) -> np.ndarray:
@@ -327,8 +332,10 @@ def _escaping(data: bytes) -> bool:
     return unwrap_api(unescape_bulk(a)[0])[3] > unwrap_api(a)[3]
 
 
-def decode_bytes(data: bytes, mode: str = "auto") -> DecodeResult:
-    """Decode a whole capture; `mode` "auto", "plain", "api", "api_escaped" or "api_unescaped"."""
+def decode_bytes(data: bytes, mode: str = "auto", host_time=None) -> DecodeResult:
+    """Decode a whole capture; `mode` "auto", "plain", "api", "api_escaped" or "api_unescaped".
+    `host_time`: a function from input offsets (int64 array) to the host receive time [s] of
+    those bytes (captures have it); it lets the table resolve long gaps (rfv.protocol.timeline)."""
     a_in = np.frombuffer(bytes(data) if not isinstance(data, (bytes, bytearray)) else data,
                          dtype=np.uint8)
     if mode == "auto":
@@ -375,11 +382,11 @@ def decode_bytes(data: bytes, mode: str = "auto") -> DecodeResult:
         k = np.searchsorted(rf_starts, starts, side="right") - 1
         in_off = offs[np.maximum(k, 0)] if starts.size else starts
 
-    table = telemetry_table(scan.fields[_TEL.id], seqs[tel])
+    table, row_frames = _table(a, starts, ids, seqs, scan, in_off, sizes, host_time)
 
     status, other = [], []
     for msg_id, raw in scan.fields.items():
-        if msg_id == _TEL.id:
+        if msg_id == _TEL.id or _BATCH[msg_id]:
             continue
         spec = g.MESSAGES_BY_ID[msg_id]
         where = np.flatnonzero(ids == msg_id)
@@ -396,5 +403,65 @@ def decode_bytes(data: bytes, mode: str = "auto") -> DecodeResult:
         telemetry=table, status=status, other=other, frames=int(starts.size),
         crc_failures=crc_failures, seq_gaps=gaps,
         bytes_discarded=int(a.size - sizes.sum()) + (a_in.size - a.size - framing),
-        mode=mode, api_frames=api_frames, telemetry_offsets=in_off[tel], ids=ids, seqs=seqs,
-        restarts=int(restart_at.size))
+        mode=mode, api_frames=api_frames, telemetry_offsets=in_off[row_frames], ids=ids, seqs=seqs,
+        restarts=int(restart_at.size), telemetry_ends=(in_off + sizes - 1)[row_frames],
+        samples_lost=int(table["lost"][table["lost"] > 0].sum()),
+        unresolved_gaps=int(table["unresolved"].sum()), batch_frames=int(_BATCH[ids].sum()),
+        frames_lost=gaps + _seq_turns(table, seqs[row_frames]))
+
+
+def _seq_turns(table: np.ndarray, seq8: np.ndarray) -> int:
+    """Frames the 8-bit seq alone cannot show: over each step between telemetry rows of one boot
+    segment, the resolved seq step minus the shortest one the wire values allow."""
+    if len(table) < 2:
+        return 0
+    step = np.diff(table["seq"])
+    short = (np.diff(seq8.astype(np.int64)) - 1) % 256 + 1
+    keep = (np.diff(table["boot"]) == 0) & (step > 0) & (table["unresolved"][1:] == 0)
+    return int(np.sum((step - short)[keep & (step > short)]))
+
+def _table(a, starts, ids, seqs, scan, in_off, sizes, host_time):
+    """(telemetry table, frame number of each row) from the Telemetry and batch frames taken."""
+    tel = ids == _TEL.id
+    if not _BATCH[ids].any():
+        th = None
+        if host_time is not None:
+            th = host_time((in_off + sizes - 1)[tel])
+        return telemetry_table(scan.fields[_TEL.id], seqs[tel], t_host=th), np.flatnonzero(tel)
+    carrying = np.flatnonzero(tel | _BATCH[ids])
+    counts = np.ones(carrying.size, dtype=np.int64)
+    decoded = {}
+    for j, k in enumerate(carrying.tolist()):
+        if ids[k] != _TEL.id:
+            L = int(a[starts[k] + 1])
+            p0 = int(starts[k]) + g.HEADER_SIZE
+            b = batch_codec.decode_batch(a[p0:p0 + L].tobytes(), int(ids[k]))
+            decoded[k] = b
+            counts[j] = b.count
+    n = int(counts.sum())
+    row_frames = np.repeat(carrying, counts)
+    raw = {f.name: np.empty(n, dtype=np.int64) for f in _TEL.fields}
+    wide = np.full(n, -1, dtype=np.int64)
+    index = np.full(n, -1, dtype=np.int64)
+    dec = np.ones(n, dtype=np.int64)
+    first = np.ones(n, dtype=bool)
+    is_tel = ids[row_frames] == _TEL.id
+    tel_raw = scan.fields[_TEL.id]
+    for f in _TEL.fields:
+        raw[f.name][is_tel] = tel_raw[f.name]
+    pos = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    for j, k in enumerate(carrying.tolist()):
+        b = decoded.get(k)
+        if b is None:
+            continue
+        lo, hi = int(pos[j]), int(pos[j]) + b.count
+        for f in _TEL.fields:
+            raw[f.name][lo:hi] = b.raw[f.name]
+        wide[lo:hi] = b.time % (1 << 32)
+        index[lo:hi] = b.index % (1 << 32)
+        dec[lo:hi] = b.decimation
+        first[lo + 1:hi] = False
+    th = host_time((in_off + sizes - 1)[row_frames]) if host_time is not None else None
+    table = telemetry_table(raw, seqs[row_frames], wide=wide, index=index, decimation=dec,
+                            first=first, t_host=th)
+    return table, row_frames

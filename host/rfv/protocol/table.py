@@ -3,10 +3,12 @@ and the writers for .csv, .npz and .mat (used by `rfv decode` and `rfv export`).
 
 Both decoders (stream.py frame by frame, bulk.py vectorised) build their table with
 `telemetry_table`, so they unwrap identically (tests/protocol/test_table.py proves the two
-tables equal). Unwrapping works on the integer wire values, exactly:
-    angles (unwrap "nearest"): each step between received frames taken in [-span/2, span/2)
-    t_board (unwrap "forward"): each step taken in [0, span) (the board clock never goes back)
-    seq: each step taken in [1, 256] (as the gap count does: a repeated seq counts as 255 lost)
+tables equal). One row per telemetry sample: a Telemetry frame gives one, a TelemetryBatch
+frame one per sample it carries. Unwrapping works on the integer wire values, exactly:
+    angles (unwrap "nearest"): each step between received rows taken in [-span/2, span/2)
+    t_board, seq, index, lost, unresolved: rfv.protocol.timeline (wide counters of batches;
+        for Telemetry frames the host receive clock where known and the seq check; a gap that
+        cannot be resolved is flagged in `unresolved`, its `lost` is -1)
 and the physical value is then unwrapped_raw * scale.
 
 Board restarts (stream.py's rule: a row flagged streaming_restarted other than the first) start
@@ -26,22 +28,30 @@ import numpy as np
 
 from rfv.errors import RfvError
 from rfv.protocol import generated as g
+from rfv.protocol.timeline import Rows, Timeline
 
 _TEL = g.MESSAGES["Telemetry"]
 _FIELDS = {f.name: f for f in _TEL.fields}
 _FLAG_FIELD = next(f for f in _TEL.fields if f.bits == "TelemetryFlags")
+_TIME = next(f for f in _TEL.fields if f.name == "t_board")
 
 BASE_COLUMNS = ["seq", "t_board", "sigma", "gamma", "alpha", "theta1", "theta2", "wx", "wy", "wz",
                 "sigma_dot", "alpha_dot", "yF_dot", "sigma_dot_odom", "flags"]
 FLAG_COLUMNS = [name for name, _ in sorted(g.BITS[_FLAG_FIELD.bits].items(), key=lambda kv: kv[1])]
+#: appended after `boot`: sample index, samples lost before the row, unresolved-gap flag,
+#: decimation of the row (tables written before these columns existed read them as defaults)
+TIMELINE_COLUMNS = ["index", "lost", "unresolved", "decimation"]
+TIMELINE_DEFAULTS = {"index": -1, "lost": 0, "unresolved": 0, "decimation": 1}
 TELEMETRY_COLUMNS = (BASE_COLUMNS + [f.name for f in _TEL.fields if f.name not in BASE_COLUMNS]
-                     + FLAG_COLUMNS + ["boot"])
+                     + FLAG_COLUMNS + ["boot"] + TIMELINE_COLUMNS)
 _RESTART_BIT = g.BITS[_FLAG_FIELD.bits]["streaming_restarted"]
 
 
 def _column_dtype(name: str) -> str:
-    if name in ("seq", "boot"):
+    if name in ("seq", "boot", "index", "lost", "decimation"):
         return "<i8"
+    if name == "unresolved":
+        return "u1"
     if name in FLAG_COLUMNS or name == _FLAG_FIELD.name:
         return "u1"
     f = _FIELDS[name]
@@ -123,18 +133,47 @@ class _Unwrap:
         return out
 
 
-def telemetry_table(raw: Mapping[str, np.ndarray], seq: np.ndarray) -> np.ndarray:
-    """The table from the wire values of consecutive Telemetry frames (one array per field)."""
+def telemetry_table(raw: Mapping[str, np.ndarray], seq: np.ndarray, *, wide=None, index=None,
+                    decimation=None, first=None, t_host=None, timeline: Timeline | None = None,
+                    boot0: int = 0, continues: bool = False) -> np.ndarray:
+    """The table from the wire values of consecutive telemetry rows (one array per Telemetry
+    field; `seq` the seq of the frame carrying each row). Batch rows also give `wide` (32-bit
+    board time), `index`, `decimation` and `first` (first row of its frame); -1 / 1 / True for
+    Telemetry rows. `t_host`: host receive time per row [s] (NaN unknown). `timeline`, `boot0`,
+    `continues`: carried state when a stream is tabled piece by piece (stream_table)."""
     n = len(seq)
     table = np.empty(n, dtype=TELEMETRY_DTYPE)  # every column is written below
-    cols: list[tuple[str, np.ndarray, float | None, _Unwrap | None]] = [
-        ("seq", np.asarray(seq), None, _Unwrap(256, "seq"))]
+    neg = np.full(n, -1, dtype=np.int64)
+    flags = np.asarray(raw[_FLAG_FIELD.name]).astype(np.uint8)
+    boot = boot_index(flags)
+    if continues and n:  # the first row continues the previous piece's segment unless flagged
+        boot = boot - boot[0] + ((flags[0] >> _RESTART_BIT) & 1)
+    boot = boot + boot0
+    seg = np.zeros(n, dtype=bool)
+    if n:
+        seg[1:] = np.diff(boot) != 0
+        seg[0] = (not continues) or bool((flags[0] >> _RESTART_BIT) & 1)
+    rows = Rows(t16=np.asarray(raw[_TIME.name]).astype(np.int64), seq8=np.asarray(seq).astype(np.int64),
+                wide=neg if wide is None else np.asarray(wide, dtype=np.int64),
+                index=neg if index is None else np.asarray(index, dtype=np.int64),
+                decimation=np.ones(n, np.int64) if decimation is None else np.asarray(decimation, np.int64),
+                first=np.ones(n, bool) if first is None else np.asarray(first, bool),
+                t_host=None if t_host is None else np.asarray(t_host, dtype=np.float64),
+                segment_start=seg)
+    tl = timeline if timeline is not None else Timeline()
+    res = tl.resolve(rows)
+    table["index"] = res.index
+    table["lost"] = res.lost
+    table["unresolved"] = res.unresolved
+    table["decimation"] = rows.decimation
+    cols: list[tuple[str, np.ndarray, float | None, _Unwrap | None]] = [("seq", res.seq, None, None)]
     for f in _TEL.fields:
+        if f is _TIME:
+            cols.append((f.name, res.ticks, f.scale, None))
+            continue
         cols.append((f.name, np.asarray(raw[f.name]), f.scale,
                      _Unwrap(f.span, f.unwrap) if f.wrap else None))
-    flags = np.asarray(raw[_FLAG_FIELD.name]).astype(np.uint8)
     bits = list(g.BITS[_FLAG_FIELD.bits].items())
-    boot = boot_index(flags)
     table["boot"] = boot
     starts = np.flatnonzero(np.diff(boot)) + 1  # rows that start a boot segment (after row 0)
     for lo in range(0, n, _CHUNK):
@@ -153,12 +192,51 @@ def telemetry_table(raw: Mapping[str, np.ndarray], seq: np.ndarray) -> np.ndarra
     return table
 
 
-def table_from_frames(frames: Sequence) -> np.ndarray:
-    """The table of the Telemetry frames among stream.Frame objects (in order)."""
-    tel = [fr for fr in frames if fr.msg_id == _TEL.id]
-    raw = {f.name: np.array([fr.raw[f.name] for fr in tel],
-                            dtype=np.float64 if f.type == "f32" else np.int64) for f in _TEL.fields}
-    return telemetry_table(raw, np.array([fr.seq for fr in tel], dtype=np.int64))
+def frame_rows(frames: Sequence, t_host: Sequence[float] | None = None) -> dict:
+    """telemetry_table's arguments (raw, seq, wide, index, decimation, first, t_host) for the
+    telemetry rows of stream.Frame objects (Telemetry frames and batch frames, in order);
+    t_host: one host time per frame, or None."""
+    raw = {f.name: [] for f in _TEL.fields}
+    seq, wide, index, dec, first, th = [], [], [], [], [], []
+    for j, fr in enumerate(frames):
+        if fr.msg_id == _TEL.id:
+            for name in raw:
+                raw[name].append(fr.raw[name])
+            seq.append(fr.seq)
+            wide.append(-1)
+            index.append(-1)
+            dec.append(1)
+            first.append(True)
+            n = 1
+        elif getattr(fr, "batch", None) is not None:
+            b = fr.batch
+            n = b.count
+            for name in raw:
+                raw[name].extend(b.raw[name].tolist())
+            seq += [fr.seq] * n
+            wide += (b.time % (1 << 32)).tolist()
+            index += (b.index % (1 << 32)).tolist()
+            dec += [b.decimation] * n
+            first += [True] + [False] * (n - 1)
+        else:
+            continue
+        if t_host is not None:
+            th += [t_host[j]] * n
+    out = {"raw": {f.name: np.array(raw[f.name], dtype=np.float64 if f.type == "f32" else np.int64)
+                   for f in _TEL.fields},
+           "seq": np.array(seq, dtype=np.int64), "wide": np.array(wide, dtype=np.int64),
+           "index": np.array(index, dtype=np.int64), "decimation": np.array(dec, dtype=np.int64),
+           "first": np.array(first, dtype=bool)}
+    out["t_host"] = np.array(th, dtype=np.float64) if t_host is not None else None
+    return out
+
+
+def table_from_frames(frames: Sequence, t_host: Sequence[float] | None = None) -> np.ndarray:
+    """The table of the telemetry rows among stream.Frame objects (in order); t_host: the host
+    receive time of each frame [s], or None."""
+    a = frame_rows(frames, t_host)
+    return telemetry_table(a["raw"], a["seq"], wide=a["wide"], index=a["index"],
+                           decimation=a["decimation"], first=a["first"], t_host=a["t_host"])
 
 
 def check_path(path: str | Path) -> Path:
@@ -219,6 +297,9 @@ def read_table(path: str | Path, dtype: np.dtype = TELEMETRY_DTYPE) -> np.ndarra
     n = len(next(iter(cols.values()))) if cols else 0
     out = np.zeros(n, dtype=dtype)
     for name in dtype.names:
+        if name not in cols and name in TIMELINE_DEFAULTS:
+            out[name] = TIMELINE_DEFAULTS[name]
+            continue
         if name not in cols:
             raise RfvError(f"{p}: column {name!r} missing")
         kind = dtype[name].kind

@@ -60,6 +60,8 @@ struct Row {
   double t_board, sigma, gamma, alpha, theta1, theta2, wx, wy, wz, sigma_dot, alpha_dot, yF_dot,
       sigma_dot_odom;
   unsigned flags;
+  long long index;  // board time in telemetry periods (the table's `index` for Telemetry rows)
+  bool unresolved;  // the construction made the step into this row inconsistent (time vs seq)
 };
 
 struct Scenario {
@@ -70,6 +72,7 @@ struct Scenario {
   long long seq = 0;               // next sequence number (unwrapped within the boot segment)
   long long boot = 0;              // boot segment of the next row
   unsigned frames = 0, lost = 0, restarts = 0;
+  bool next_unresolved = false;  // the next row's step is one a decoder cannot resolve
 
   void append(const uint8_t* p, std::size_t n) { bytes.insert(bytes.end(), p, p + n); }
 
@@ -103,6 +106,10 @@ struct Scenario {
     r.yF_dot = expect_clamped(t.yF_dot, Telemetry::yF_dot_scale, lo, hi, &sat);
     r.sigma_dot_odom = expect_clamped(t.sigma_dot_odom, Telemetry::sigma_dot_odom_scale, lo, hi, &sat);
     r.flags = t.flags | (sat ? TelemetryFlags::saturated : 0u);
+    const long long ticks = std::llround(r.t_board / Telemetry::t_board_scale);
+    r.index = (ticks + TelemetryBatchLayout::kTimeStep / 2) / TelemetryBatchLayout::kTimeStep;
+    r.unresolved = next_unresolved;
+    next_unresolved = false;
     rows.push_back(r);
     ++seq;
     ++frames;
@@ -235,7 +242,9 @@ Scenario saturation() {
     }
     s.telemetry(m);
   }
-  // at the edges but inside: not flagged
+  // at the edges but inside: not flagged. The board time jumps 11 periods with the seq stepping
+  // one frame: a step no reading of the counters explains (unresolved, never guessed)
+  s.next_unresolved = true;
   Telemetry m = motion(0.1, 1.1, 0);
   m.wx = 32.767;
   m.wy = -32.768;
@@ -300,11 +309,20 @@ Scenario seq_wrap_gap() {
   Scenario s;
   s.name = "seq_wrap_gap";
   s.seq = 200;
+  int skipped = 0;  // telemetry frames lost so far: the board's clock ran on through them
   for (int k = 0; k < 600; ++k) {
-    if (k == 100) s.skip(7);    // seven frames lost
-    if (k == 350) s.skip(255);  // 255 lost: the largest gap a sequence number can show
+    if (k == 100) {
+      s.skip(7);  // seven frames lost
+      skipped += 7;
+    }
+    if (k == 350) {
+      s.skip(255);  // 255 lost: the seq step is 0 (mod 256); the board time tells 256 periods
+      skipped += 255;
+    }
+    // the board time runs on through the lost frames; the motion is that of the frames received
+    // (angles stay within pi between received rows, so their nearest-turn unwrap is exact)
     const double t = k * kPeriod;
-    s.telemetry(motion(t, 3.0 + t, kFresh));
+    s.telemetry(motion(t, 3.0 + (k + skipped) * kPeriod, kFresh));
   }
   return s;
 }
@@ -427,16 +445,24 @@ std::string csv(const Scenario& s) {
   std::string out =
       "seq,t_board,sigma,gamma,alpha,theta1,theta2,wx,wy,wz,sigma_dot,alpha_dot,yF_dot,"
       "sigma_dot_odom,flags,ins_fresh,wheel_contact,saturated,ins_fault,encoder_glitch,"
-      "streaming_restarted,boot\n";
+      "streaming_restarted,boot,index,lost,unresolved,decimation\n";
+  const Row* prev = nullptr;
   for (const Row& r : s.rows) {
+    long long lost = 0;  // samples lost before the row: the periods its board time skipped
+    if (r.unresolved) {
+      lost = -1;
+    } else if (prev != nullptr && prev->boot == r.boot && r.index > prev->index + 1) {
+      lost = r.index - prev->index - 1;
+    }
+    prev = &r;
     char buf[1024];
     std::snprintf(buf, sizeof buf,
                   "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
-                  "%u,%u,%u,%u,%u,%u,%u,%lld\n",
+                  "%u,%u,%u,%u,%u,%u,%u,%lld,%lld,%lld,%d,1\n",
                   r.seq, r.t_board, r.sigma, r.gamma, r.alpha, r.theta1, r.theta2, r.wx, r.wy, r.wz,
                   r.sigma_dot, r.alpha_dot, r.yF_dot, r.sigma_dot_odom, r.flags, r.flags & 1u,
                   (r.flags >> 1) & 1u, (r.flags >> 2) & 1u, (r.flags >> 3) & 1u, (r.flags >> 4) & 1u,
-                  (r.flags >> 5) & 1u, r.boot);
+                  (r.flags >> 5) & 1u, r.boot, r.index, lost, r.unresolved ? 1 : 0);
     out += buf;
   }
   return out;
