@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "e4a44d2280733e113e6845678b54d6b6e938e020af697ea965c109ad3d8bc377"
+DEFINITION_SHA256 = "a2614f34dfd80b08f1bb9ad7d7c934a956ac681ac42d3bbfd8b77a518109ca8c"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -102,6 +102,7 @@ class XbeeMode(enum.IntEnum):
 
     TRANSPARENT = 0
     API = 1
+    API_ESCAPED = 2
 
 
 ENUMS = {
