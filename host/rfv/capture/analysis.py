@@ -29,7 +29,8 @@ def decode_capture(cap: Capture) -> DecodeResult:
     """Decode every received byte of `cap` (rfv.protocol.bulk.decode_bytes). Raises RfvError
     if there are bytes but not one valid frame (the recording ran at the wrong baud rate)."""
     data = cap.raw.data
-    res = decode_bytes(data)
+    # the host receive clock resolves gaps longer than the frames' own counters can tell
+    res = decode_bytes(data, host_time=lambda off: cap.raw.host_time_ns(off) * 1e-9)
     if res.frames == 0 and len(data) >= MIN_BYTES_FOR_BAUD_CHECK:
         baud = cap.metadata.get("baud", "?")
         raise RfvError(f"{cap.path}: {wrong_baud_hint(len(data), baud)} (recorded at {baud} "
@@ -41,8 +42,12 @@ def table_with_host_time(cap: Capture, res: DecodeResult) -> np.ndarray:
     """The telemetry table plus `t_host` [s since the Unix epoch]: host receive time of the
     read that delivered each frame's last byte."""
     table = res.telemetry
-    offsets = res.telemetry_offsets if res.telemetry_offsets is not None else np.zeros(0)
-    t_host = cap.raw.host_time_ns(np.asarray(offsets, dtype=np.int64) + _TEL_FRAME - 1) * 1e-9
+    if res.telemetry_ends is not None:
+        ends = res.telemetry_ends
+    else:
+        offsets = res.telemetry_offsets if res.telemetry_offsets is not None else np.zeros(0)
+        ends = np.asarray(offsets, dtype=np.int64) + _TEL_FRAME - 1
+    t_host = cap.raw.host_time_ns(np.asarray(ends, dtype=np.int64)) * 1e-9
     names = list(table.dtype.names)
     size = table.dtype.itemsize
     dtype = np.dtype({"names": names + ["t_host"],
@@ -74,17 +79,23 @@ def capture_stats(cap: Capture, res: DecodeResult) -> dict:
     # Sequence gaps across a damaged stretch of the file are capture damage, not radio loss:
     # the damage's own count (exact from the chunk index, else estimated) is taken out.
     damage = cap.samples_lost
-    out["frames_lost"] = max(0, int(res.seq_gaps) - damage)
+    out["frames_lost"] = max(0, int(res.frames_lost) - damage)
+    # from board time / sample index (timeline); a damaged stretch of the file is not radio loss
+    out["samples_lost"] = max(0, int(res.samples_lost) - damage)
+    out["unresolved_gaps"] = int(res.unresolved_gaps)
     out["frames_lost_damage"] = int(damage)
     out["damaged_stretches"] = len(cap.damages)
     out["rate_hz"] = (n - 1) / out["board_span_s"] if out["board_span_s"] > 0 else 0.0
     lost = [e for e in cap.link_events if e.kind == "lost"]
     back = [e for e in cap.link_events if e.kind == "reopened"]
     gap_s = sum(e.gap_s or 0.0 for e in back)
-    if len(lost) > len(back) and cap.raw.t_ns.size:  # lost and never back before the end
-        gap_s += max(0.0, (int(cap.raw.t_ns[-1]) - lost[-1].t_ns) / 1e9)
+    if len(lost) > len(back):  # lost and never back: without a port up to the end, which is
+        # the "closed" event of the recording (or the last thing recorded, if it was killed)
+        ends = [e.t_ns for e in cap.link_events] + ([int(cap.raw.t_ns[-1])] if cap.raw.t_ns.size else [])
+        gap_s += max(0.0, (max(ends) - lost[-1].t_ns) / 1e9)
     out["link_gaps"] = len(lost)
     out["link_gap_s"] = gap_s
+    out["board_changes"] = sum(1 for e in cap.link_events if e.kind == "board")
     # period and jitter from the board clock, over consecutive frames only (seq step 1)
     if n > 2:
         dt = np.diff(t)
@@ -136,7 +147,11 @@ def format_stats(s: dict) -> str:
         f"frames lost   {s['frames_lost']} (sequence gaps)"
         + (f"; {s['frames_lost_damage']} more in {s['damaged_stretches']} damaged stretch"
            f"{'es' if s['damaged_stretches'] != 1 else ''} of the file" if s['damaged_stretches'] else ""),
-        f"link gaps     {s['link_gaps']} ({s['link_gap_s']:.3f} s without a port)",
+        f"samples lost  {s['samples_lost']} (board time and sample index)"
+        + (f"; {s['unresolved_gaps']} gaps of unknown length (column unresolved)" if s['unresolved_gaps'] else ""),
+        f"link gaps     {s['link_gaps']} ({s['link_gap_s']:.3f} s without a port)"
+        + (f"; {s['board_changes']} with another or a restarted board after it"
+           if s.get("board_changes") else ""),
         f"period        {s['period_s'] * us:.0f} us median (board clock, resolution "
         f"{s['t_board_resolution_s'] * us:.0f} us)",
         f"jitter        median {s['jitter_median_s'] * us:.0f} us, 99.9th percentile "

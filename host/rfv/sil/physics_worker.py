@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing as mp
+import os
 import pickle
 
 import numpy as np
@@ -21,8 +22,11 @@ from rfv.sil.plant import TRUTH_COLUMNS, ModeEvent, Plant
 NCOL = len(TRUTH_COLUMNS)
 
 
-def _child(conn, params: dict, s0, inputs, period, substeps, block):
+def _child(conn, params: dict, s0, inputs, period, substeps, block, parent_pid=None):
+    from rfv import children
     from rfv.model.params import Params
+
+    children.die_with_parent(parent_pid)  # also if the parent is killed or crashes
 
     plant = Plant(Params(**params), s0, inputs, period_s=period, substeps=substeps)
     last = None
@@ -53,7 +57,7 @@ class PhysicsWorker:
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe(duplex=False)
         self.proc = ctx.Process(target=_child, args=(child, dataclasses.asdict(params), list(s0), inputs,
-                                                     period, substeps, block), daemon=True)
+                                                     period, substeps, block, os.getpid()), daemon=True)
         self.proc.start()
         child.close()
         self.shape = (block, substeps + 1, NCOL)
