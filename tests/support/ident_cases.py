@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rfv.errors import RfvError
 from rfv.identify.fit import DEFAULT_FIT
 from rfv.model.params import KEYS, load_params
 from rfv.sil import scenarios
@@ -30,9 +31,17 @@ def make_capture(path, seed: int, duration: float, sigma_dot0: float, alpha0: fl
 
 
 def start_params(seed: int):
-    """set1 with every default-fitted parameter 30-50 % off (random direction), as a TOML text."""
+    """set1 with every default-fitted parameter 30-50 % off (random directions, redrawn until the set
+    passes the physical checks), and as a TOML text."""
     truth = load_params("set1")
     rng = np.random.default_rng(seed)
-    changes = {k: float(getattr(truth, k) * (1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.3, 0.5))) for k in DEFAULT_FIT}
-    start = truth.replace(**changes)
+    while True:  # a start set a file may hold (the physical checks of rfv.model.params)
+        changes = {k: float(getattr(truth, k) * (1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.3, 0.5)))
+                   for k in DEFAULT_FIT}
+        start = truth.replace(**changes)
+        try:
+            start.check_physical()
+            break
+        except RfvError:
+            continue
     return start, "".join(f"{k} = {getattr(start, k)!r}\n" for k in KEYS)

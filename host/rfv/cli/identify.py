@@ -103,6 +103,11 @@ def run(args) -> int:
     t0 = time.perf_counter()
     r = F.identify(segments, start, keys, jobs=args.jobs, progress=sys.stderr.isatty(), max_rel_se=args.max_rel_se)
     elapsed = time.perf_counter() - t0
+    try:
+        r.params.check_physical("identified parameters")
+    except RfvError as exc:
+        print(f"rfv identify: warning: {exc}; identified.toml will not load until the data or the "
+              "fixed parameters are checked", file=sys.stderr)
     files = write_report(out, segments, r, list(args.captures), args.coverage, elapsed, args.jobs)
     parts = [f"{k} {getattr(r.params, k):.6g} +/- {r.stderr[k]:.2g}" for k in r.fitted]
     print("rfv identify: " + "; ".join(parts), flush=True)

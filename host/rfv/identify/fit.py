@@ -40,7 +40,7 @@ import numpy as np
 from rfv.errors import RfvError
 from rfv.identify.segments import INS_SIGNALS, SIGNALS, Segment
 from rfv.model import fast
-from rfv.model.params import KEYS, Params, params_from_dict
+from rfv.model.params import KEYS, Params
 
 DEFAULT_FIT = ("Ix", "Iy", "Iz", "h", "mu_rr", "mu_visc", "CD")
 HORIZONS_S = (1.5, 3.0, 6.0, 12.0)
@@ -84,11 +84,11 @@ class _Job:
 
 
 def _params(base: dict, keys, values) -> Params | None:
-    d = dict(base)
-    for k, v in zip(keys, values):
-        d[k] = float(v)
+    """The parameter set with keys set to values, or None if the model cannot take it (numbers,
+    signs, Eq. 9: Params.replace's checks). The physical ranges and inequalities of a loaded
+    file are not imposed while fitting: the data decide."""
     try:
-        return params_from_dict(d, "fit")
+        return Params(**base).replace(**{k: float(v) for k, v in zip(keys, values)})
     except RfvError:
         return None
 
