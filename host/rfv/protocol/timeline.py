@@ -12,7 +12,7 @@ consecutive received rows (within one boot segment):
   wraps that brings the step nearest the host's elapsed time, accepted only if the two then agree
   within HOST_TOLERANCE_S; without it m = 0 (the step is taken under 6.5536 s). The reading is then
   checked against `seq`: the frames sent over the step (each period one Telemetry frame, about one
-  Status frame a second, a few others) must be congruent to the seq step modulo 256. A step that
+  Status and one ControlStatus frame a second, a few others) must be congruent to the seq step modulo 256. A step that
   passes gives the exact number of frames sent (the seq step unwrapped) and the samples lost
   (periods - 1). A step that fails is *unresolved*: the row is flagged (`unresolved` = 1, `lost` =
   -1), its board time and seq continue by the shortest step the frames allow (the frames' own
@@ -43,6 +43,8 @@ HOST_TOLERANCE_S = 1.0
 OTHER_FRAMES_SLACK = 4
 #: telemetry periods per Status frame (Status about once a second)
 PERIODS_PER_STATUS = 500
+#: frames the board sends about once a second: Status and ControlStatus
+ONCE_A_SECOND_FRAMES = 2
 
 
 @dataclass
@@ -116,7 +118,7 @@ class Timeline:
         host_ok = ~have_host | (np.abs(ticks * TIME_SCALE - np.where(have_host, dth, 0.0)) <= HOST_TOLERANCE_S)
         periods = (ticks + TIME_STEP // 2) // TIME_STEP
         lo = periods
-        hi = lo + periods // PERIODS_PER_STATUS + 1 + OTHER_FRAMES_SLACK
+        hi = lo + ONCE_A_SECOND_FRAMES * (periods // PERIODS_PER_STATUS + 1) + OTHER_FRAMES_SLACK
         n_frames = lo + (d8 - lo) % 256
         seq_ok = n_frames <= hi
         ok = host_ok & seq_ok
