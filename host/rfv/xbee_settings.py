@@ -62,9 +62,12 @@ def expected(role: str, protocol: str, link: dict, host_baud: int, dest: int | N
         raise RfvError(f"{baud} baud has no XBee BD value (one of {', '.join(map(str, BD_OF_BAUD))})")
     if vehicle:
         if link["xbee_mode"] == 0:
-            raise RfvError("the firmware's configuration is transparent (xbee_mode 0); rfv xbee writes API mode "
-                           "(AP 1 or 2, xbee_mode 1 or 2), which the batched telemetry and transmit status need")
-        ap = Setting("AP", link["xbee_mode"], f"firmware xbee_mode {link['xbee_mode']}")
+            # digi-xbee talks API frames only, and the batch link wants API mode: the firmware's
+            # configuration then needs xbee_mode 1 (its default streams single frames, transparent)
+            ap = Setting("AP", 1, "API mode 1: set the firmware's xbee_mode = 1 and link_rf_payload = NP "
+                                  "(its default is transparent, one frame per period)")
+        else:
+            ap = Setting("AP", link["xbee_mode"], f"firmware xbee_mode {link['xbee_mode']}")
     else:
         ap = Setting("AP", 1, "host reads API receive frames (AP 2 is read as well)", accept=(2,))
     out = [Setting("NI", NODE_ID[role], "node identifier: tells rfv xbee check the role"),

@@ -47,8 +47,8 @@ def test_every_record_type_round_trips():
 def test_header_layout_is_the_documented_one(tmp_path):
     data = _writer_with_every_record().to_bytes()
     magic, version, hsize, blen, nticks, crc, clen, mlen, api = struct.unpack_from("<8sHHIIIHHI", data)
-    assert (magic, version, clen, api) == (b"RFVTICK\x00", 1, 96, 1)
-    assert hsize == 32 + 96 + mlen and len(data) == hsize + blen and nticks == 2
+    assert (magic, version, clen, api) == (b"RFVTICK\x00", 1, 104, 2)
+    assert hsize == 32 + 104 + mlen and len(data) == hsize + blen and nticks == 2
     assert crc == zlib.crc32(data[hsize:])
     assert data[hsize] == tf.OP_FEED_INS
     path = tf.write(tmp_path / "x.ticks", tf.parse(data))

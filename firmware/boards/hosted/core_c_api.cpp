@@ -15,6 +15,7 @@ struct rfv_core {
 };
 
 static_assert(sizeof(rfv_state) == 216, "rfv_state layout is part of the ABI");
+static_assert(sizeof(rfv_link_state) == 32, "rfv_link_state layout is part of the ABI");
 static_assert(sizeof(void*) != 8 || sizeof(rfv_board_period_io) == 120,
               "rfv_board_period_io layout: host/rfv/firmware/core.py BoardPeriodIO");
 
@@ -109,6 +110,10 @@ void rfv_core_cpu_sample(rfv_core* core, uint32_t busy_cycles, uint32_t period_c
 
 void rfv_core_get_state(const rfv_core* core, rfv_state* out) {
     if (core && out) core->core.get_state(out);
+}
+
+void rfv_core_get_link_state(const rfv_core* core, rfv_link_state* out) {
+    if (core && out) core->core.get_link_state(out);
 }
 
 size_t rfv_board_period(rfv_core* core, rfv_board_period_io* io) {

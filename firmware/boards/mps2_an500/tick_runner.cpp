@@ -60,7 +60,7 @@ using namespace rfv::mps2;
 constexpr char kMagic[8] = {'R', 'F', 'V', 'T', 'I', 'C', 'K', '\0'};
 constexpr std::uint16_t kVersion = 1;
 constexpr std::uint32_t kHeaderFixed = 32;
-constexpr std::uint32_t kConfigSize = 96;
+constexpr std::uint32_t kConfigSize = 104;
 constexpr std::uint8_t kOpFeedIns = 0x01, kOpFeedRadio = 0x02, kOpPoll = 0x03, kOpTick = 0x04,
                        kOpTakeRadioTx = 0x05, kOpTakeInsTx = 0x06, kOpCpuSample = 0x07, kOpReset = 0x08;
 static_assert(sizeof(rfv_config) == kConfigSize, "tick file carries one rfv_config");

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "rfv_batch.hpp"
+
 namespace rfv {
 
 Config default_config() {
@@ -44,6 +46,16 @@ Config default_config() {
     c.ins_reply_timeout_ms = 50;
     c.ins_max_retries = 3;
     c.rate_window_max_us = 40000;
+    // The telemetry link (link_batcher.hpp): 0 keeps one 32-byte Telemetry frame per period;
+    // the simulated board and rfv xbee set the radio's payload (rfv.sil.air profiles).
+    c.link_rf_payload = 0;
+    c.link_max_decimation = 8;
+    c.xbee_tx_status = 0;
+    // A batch waits at most 100 ms for its last sample (a full 84..100-byte batch takes 12..90 ms
+    // to collect at k = 1..8, so this only bounds a trickle; a tighter bound would cut batches
+    // short at high k, and on ZigBee every packet costs a full packet's air time).
+    c.link_max_age_ms = 100;
+    c.link_probe_ms = 3000;
     return c;
 }
 
@@ -85,6 +97,12 @@ const char* check_config(const Config& c) {
     if (c.reserved != 0) return "reserved must be 0";
     if (c.ins_reply_timeout_ms == 0) return "ins_reply_timeout_ms must be at least 1";
     if (c.rate_window_max_us < c.period_us) return "rate_window_max_us must be at least period_us";
+    if (c.link_rf_payload != 0 && (c.link_rf_payload < proto::TelemetryBatchEncoder::kMinFrameSize ||
+                                   c.link_rf_payload > proto::kXbeeMaxRfPayload))
+        return "link_rf_payload must be 0 or fit one TelemetryBatch frame (up to 255 bytes)";
+    if (c.link_max_decimation < 1 || c.link_max_decimation > 16) return "link_max_decimation must be 1..16";
+    if (c.xbee_tx_status > 1) return "xbee_tx_status must be 0 or 1";
+    if (c.link_probe_ms < c.period_us / 1000u) return "link_probe_ms must be at least one period";
     return nullptr;
 }
 

@@ -12,8 +12,10 @@ proto::XbeeTxOptions xbee_options(const Config& c) {
     proto::XbeeTxOptions o;
     o.dest64 = c.xbee_dest_addr;
     o.escaped = c.xbee_mode == 2;  // API mode 2 (AP=2) escapes 0x7E, 0x7D, 0x11, 0x13
+    o.frame_id = c.xbee_tx_status ? 1 : 0;  // non-zero: the XBee answers each request with 0x8B
     o.max_rf_payload = size_t(c.xbee_samples_per_frame) * (proto::Telemetry::kPayloadSize + proto::kFrameOverhead);
     if (o.max_rf_payload < proto::kMaxFrameSize) o.max_rf_payload = proto::kMaxFrameSize;
+    if (o.max_rf_payload < c.link_rf_payload) o.max_rf_payload = c.link_rf_payload;
     if (o.max_rf_payload > proto::kXbeeMaxRfPayload) o.max_rf_payload = proto::kXbeeMaxRfPayload;
     return o;
 }
@@ -35,6 +37,10 @@ void Core::reset() {
     host_parser_.reset();
     xbee_rx_.set_escaped(cfg_.xbee_mode == 2);
     packer_ = proto::XbeePacker(xbee_options(cfg_));
+    const uint32_t period_ms = cfg_.period_us >= 1000 ? cfg_.period_us / 1000u : 1u;
+    link_.configure(cfg_.link_rf_payload, cfg_.link_max_decimation, cfg_.xbee_mode != 0 ? proto::kXbeeTxOverhead : 0,
+                    cfg_.link_max_age_ms / period_ms, cfg_.link_probe_ms / period_ms);
+    radio_taken_ = 0;
     const uint32_t cpr4 = 4u * cfg_.enc_cpr;
     // Largest step per period that is physically possible: max_wheel_rate over one period.
     const double max_step = double(cfg_.max_wheel_rate) * cfg_.period_us * 1e-6 * cpr4 / kTwoPi;
@@ -155,6 +161,7 @@ void Core::handle_frame(const proto::FrameView& f) {
                 // which hosts treat as a new segment; seq and the board clock just go on
                 streaming_ = true;
             } else if (cmd.code == proto::CommandCode::STOP_STREAM) {
+                if (streaming_) flush_batch();  // the samples of the last partial batch go out
                 streaming_ = false;
             } else if (cmd.code == proto::CommandCode::ZERO_ENCODERS) {
                 enc_[0].zero();
@@ -279,6 +286,10 @@ void Core::send_telemetry(uint64_t now_us) {
     t.alpha_dot = att_.rates.alpha_dot;
     t.yF_dot = yF_dot_;
     t.sigma_dot_odom = sigma_dot_odom_;
+    if (link_.enabled()) {
+        send_batch_sample(t);
+        return;
+    }
     bool sat = false;
     send(t, true, &sat);
     if (sat) {
@@ -315,6 +326,89 @@ void Core::send_status(uint64_t now_us) {
     s.ins_config_retries = sat16(vn_config_.retries());
     send(s, false);
     ++status_sent_;
+    if (link_.enabled()) send_link_status();
+}
+
+void Core::send_batch_sample(const proto::Telemetry& t) {
+    if (link_.update_decimation(radio_tx_.size())) flush_batch();  // a batch has one k
+    const uint32_t index = ticks_ - 1;  // telemetry periods since boot
+    if (!link_.take(index)) return;     // not sent: declared by the batches' decimation
+    if (link_.due(index)) flush_batch();
+    uint8_t frame[LinkBatcher::kMaxFrame];
+    size_t samples = 0;
+    bool sat = false;
+    const size_t n = link_.add(t, index, seq_, frame, sizeof frame, &samples, &sat);
+    if (n > 0) {
+        ++seq_;
+        emit_batch(frame, n, samples);
+    }
+    if (sat) {
+        ++saturations_;
+        flags_ |= proto::TelemetryFlags::saturated;
+    }
+    ++telemetry_sent_;
+}
+
+void Core::flush_batch() {
+    if (!link_.enabled()) return;
+    uint8_t frame[LinkBatcher::kMaxFrame];
+    size_t samples = 0;
+    const size_t n = link_.flush(seq_, frame, sizeof frame, &samples);
+    if (n == 0) return;
+    ++seq_;
+    emit_batch(frame, n, samples);
+}
+
+void Core::emit_batch(const uint8_t* frame, size_t len, size_t samples) {
+    // One batch frame per RF packet: in API mode its own 0x10 request.
+    bool ok;
+    if (cfg_.xbee_mode == 0) {
+        ok = radio_tx_.push_all(frame, len);
+    } else {
+        uint8_t req[proto::xbee_tx_max_size(proto::kXbeeMaxRfPayload, true)];
+        ok = packer_.add(frame, len);
+        const size_t n = ok ? packer_.flush(req, sizeof req) : 0;
+        ok = n > 0 && radio_tx_.push_all(req, n);
+    }
+    if (ok) {
+        link_.on_queued(samples, cfg_.xbee_mode == 0 ? len : len + proto::kXbeeTxOverhead,
+                        radio_taken_ + radio_tx_.size());
+    } else {
+        ++tx_drops_;
+        link_.on_dropped(samples);
+    }
+}
+
+void Core::send_link_status() {
+    rfv_link_state l;
+    get_link_state(&l);
+    proto::LinkStatus m;
+    m.samples_taken = l.samples_taken;
+    m.samples_not_sent = l.samples_not_sent;
+    m.samples_queued = l.samples_queued;
+    m.samples_dropped = l.samples_dropped;
+    m.samples_sent = l.samples_sent;
+    m.tx_status_ok = sat16(l.tx_status_ok);
+    m.tx_status_failed = sat16(l.tx_status_failed);
+    m.decimation = l.decimation;
+    m.batch_pending = l.batch_pending;
+    m.queue_bytes = l.queue_bytes;
+    m.rf_payload = cfg_.link_rf_payload;
+    send(m, false);
+}
+
+void Core::get_link_state(rfv_link_state* o) const {
+    std::memset(o, 0, sizeof *o);
+    o->samples_taken = link_.taken();
+    o->samples_not_sent = link_.not_sent();
+    o->samples_queued = link_.queued();
+    o->samples_dropped = link_.dropped();
+    o->samples_sent = link_.sent();
+    o->tx_status_ok = xbee_rx_.tx_status_ok();
+    o->tx_status_failed = xbee_rx_.tx_status_failed();
+    o->queue_bytes = uint16_t(radio_tx_.size());
+    o->decimation = link_.decimation();
+    o->batch_pending = uint8_t(link_.pending());
 }
 
 void Core::send_config() {

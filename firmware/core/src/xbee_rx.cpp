@@ -49,7 +49,10 @@ bool XbeeRx::push_escaped(uint8_t b) {
         ++bad_;
         return false;
     }
-    if (buf_[3] != 0x90 || flen < 12) return false;
+    if (buf_[3] != 0x90 || flen < 12) {
+        other_frame(buf_ + 3, flen);
+        return false;
+    }
     rf_len_ = flen - 12;
     std::memcpy(rf_, buf_ + 15, rf_len_);
     return true;
@@ -88,7 +91,17 @@ bool XbeeRx::scan() {
             drop(flen + 4);
             return true;
         }
+        other_frame(buf_ + 3, flen);
         drop(flen + 4);
+    }
+}
+
+void XbeeRx::other_frame(const uint8_t* data, size_t len) {
+    if (data[0] == 0x8B && len >= 7) {  // type, frame id, dest16 (2), retries, delivery, discovery
+        if (data[5] == 0x00)
+            ++tx_ok_;
+        else
+            ++tx_failed_;
     }
 }
 

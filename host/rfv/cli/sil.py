@@ -36,8 +36,9 @@ def register(subparsers) -> None:
                       help="as fast as possible, paced by the reader of the port; deterministic for a seed")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (default: the scenario's; 0: until interrupted)")
-    p.add_argument("--xbee", choices=("transparent", "api"), default="transparent",
-                   help="firmware XBee mode; api: the laptop XBee delivers 0x90 receive frames (default transparent)")
+    p.add_argument("--xbee", choices=("transparent", "api", "api-escaped"), default=None,
+                   help="firmware XBee mode (api-escaped: API mode 2); in API modes the laptop XBee delivers 0x90 "
+                        "receive frames (default: api on a real radio profile, transparent on ideal)")
     p.add_argument("--radio", choices=PROFILE_NAMES, default=DEFAULT_RADIO, metavar="PROFILE",
                    help="air link between the XBees: " + ", ".join(PROFILE_NAMES) +
                         f" (default {DEFAULT_RADIO}; docs/sil.md, Radio profiles)")
@@ -64,6 +65,8 @@ def board_config_from_args(args):
         ics[dest] = v
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
+    if args.xbee is None:
+        args.xbee = "transparent" if args.radio == "ideal" else "api"
     cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
                           radio=args.radio, tickfile=args.tickfile, block=1 if args.realtime else 25)
     duration = sc.duration if args.duration is None else args.duration
@@ -111,6 +114,7 @@ def run(args) -> int:
     finally:
         sink.close()
         st = board.state()
+        link = board.core_obj.link_state()
         board.close()
     if truth is not None:
         write_truth(board, truth)
@@ -119,6 +123,11 @@ def run(args) -> int:
     print(f"rfv sil: firmware: ins_state {st['ins_state']}, {st['telemetry_sent']} telemetry frames, "
           f"{st['ins_crc_errors']} VN-100 CRC errors, {st['encoder_glitches']} encoder glitches, "
           f"{st['tx_drops']} TX drops", file=sys.stderr)
+    if board.fw_config.link_rf_payload:
+        ls = link
+        print(f"rfv sil: link: {ls['samples_taken']} samples taken, {ls['samples_not_sent']} not sent (decimation, "
+              f"now k = {ls['decimation']}), {ls['samples_queued']} queued, {ls['samples_dropped']} dropped at the "
+              f"MCU, in batches of at most {board.fw_config.link_rf_payload} bytes", file=sys.stderr)
     m = board.radio.module
     if m is not None and board.t > 0:
         print(f"rfv sil: radio {args.radio}: {m.packets} RF packets, air busy {100 * m.utilisation(board.t):.1f} %, "

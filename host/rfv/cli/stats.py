@@ -16,6 +16,9 @@ def register(subparsers) -> None:
         "stretch is listed on stderr and its samples are counted apart from radio loss.")
     p.add_argument("capture", metavar="FILE.mcap")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    p.add_argument("--radio", default="802.15.4", metavar="PROFILE",
+                   help="radio profile the link utilisation is computed for (rfv.sil.air: 802.15.4, zigbee, "
+                        "...; 'ideal' leaves it out; default 802.15.4)")
     p.set_defaults(func=run)
 
 
@@ -23,7 +26,24 @@ def run(args) -> int:
     from rfv.cli._capture import damage_status, open_capture
     from rfv.capture.analysis import capture_stats, decode_capture, format_stats
 
+    from rfv.capture.link import format_link, link_figures
+    from rfv.errors import RfvError
+    from rfv.protocol import batch
+    from rfv.sil import air
+
+    if args.radio != air.IDEAL and args.radio not in air.PROFILES:
+        raise RfvError(f"unknown radio profile {args.radio!r} (one of {', '.join(air.PROFILE_NAMES)})")
     cap = open_capture(args.capture, "stats")
-    stats = capture_stats(cap, decode_capture(cap))
-    print(json.dumps(stats, indent=1) if args.json else format_stats(stats))
+    res = decode_capture(cap)
+    stats = capture_stats(cap, res)
+    air_time = None
+    if args.radio != air.IDEAL:
+        prof = air.profile(args.radio)
+        air_time = lambda n: prof.air_time(n, prof.mean_backoff_units)  # noqa: E731
+    lay = batch.layout("TelemetryBatch")
+    period = lay.time_step * lay.fields[lay.time_index].scale  # the sample period [s]
+    stats["link"] = link_figures(res, bytes(cap.raw.data), period, cap.duration_s, air_time, args.radio)
+    text = format_stats(stats)
+    extra = format_link(stats["link"])
+    print(json.dumps(stats, indent=1) if args.json else "\n".join([text, *extra]))
     return damage_status(cap)

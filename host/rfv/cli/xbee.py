@@ -154,7 +154,7 @@ def _fix(role: str, proto: str, port: str) -> str:
 
 def run_setup(args) -> int:
     from digi.xbee.exception import XBeeException
-    from rfv.xbee_settings import BAUD_OF_BD, table
+    from rfv.xbee_settings import BAUD_OF_BD, firmware_link, table
 
     dev, baud = find_module(args.port, args.baud)
     try:
@@ -180,6 +180,9 @@ def run_setup(args) -> int:
     print(f"rfv xbee: {args.role} module {addr} ({proto} firmware) on {args.port}: was {baud} baud, "
           f"now {new_baud}; settings saved (WR)")
     print(text)
+    if args.role == "vehicle" and firmware_link()["xbee_mode"] == 0:
+        print("note: the firmware's default configuration is transparent (xbee_mode 0): set xbee_mode = 1 and "
+              f"link_rf_payload = {84 if proto == 'zigbee' else 100} for this module")
     if proto == "802.15.4" and args.dest is None:
         print("note: no --dest: DH/DL not written; in API mode the firmware's xbee_dest_addr must be the "
               "other module's address (SH SL)")

@@ -9,7 +9,7 @@
 
 The structs below mirror the header field by field (the header is the source of truth; the
 sizes are checked against it at load time through the library's own static asserts: rfv_config is
-96 bytes, rfv_state 216).
+104 bytes, rfv_state 216, rfv_link_state 32).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from typing import Iterable, Mapping
 
 from rfv.errors import RfvError
 
-API_VERSION = 1
+API_VERSION = 2
 
 
 class Config(ctypes.Structure):
@@ -49,6 +49,11 @@ class Config(ctypes.Structure):
         ("ins_reply_timeout_ms", ctypes.c_uint16),
         ("ins_max_retries", ctypes.c_uint16),
         ("rate_window_max_us", ctypes.c_uint32),
+        ("link_rf_payload", ctypes.c_uint16),
+        ("link_max_decimation", ctypes.c_uint8),
+        ("xbee_tx_status", ctypes.c_uint8),
+        ("link_max_age_ms", ctypes.c_uint16),
+        ("link_probe_ms", ctypes.c_uint16),
     ]
 
     def to_dict(self) -> dict:
@@ -93,22 +98,33 @@ class State(ctypes.Structure):
     ]
 
 
-assert ctypes.sizeof(Config) == 96 and ctypes.sizeof(State) == 216
+class LinkState(ctypes.Structure):
+    """rfv_link_state: the telemetry link's counters (core_c_api.h)."""
+
+    _fields_ = [*[(n, ctypes.c_uint32) for n in (
+        "samples_taken", "samples_not_sent", "samples_queued", "samples_dropped", "samples_sent",
+        "tx_status_ok", "tx_status_failed")],
+        ("queue_bytes", ctypes.c_uint16), ("decimation", ctypes.c_uint8), ("batch_pending", ctypes.c_uint8)]
+
+
+assert ctypes.sizeof(Config) == 104 and ctypes.sizeof(State) == 216 and ctypes.sizeof(LinkState) == 32
 
 # Serialisation of rfv_config hashed by the firmware (FNV-1a 32, little-endian, field order).
-CONFIG_STRUCT = struct.Struct("<IHbbff9fIIHBBQfffHBBHHI")
-assert CONFIG_STRUCT.size == 96
+CONFIG_STRUCT = struct.Struct("<IHbbff9fIIHBBQfffHBBHHIHBBHH")
+assert CONFIG_STRUCT.size == 104
 
 
 def config_bytes(cfg: Config | Mapping) -> bytes:
-    """The 96 bytes the firmware hashes, built from the field values (independently of ctypes)."""
+    """The 104 bytes the firmware hashes, built from the field values (independently of ctypes)."""
     d = cfg.to_dict() if isinstance(cfg, Config) else dict(cfg)
     return CONFIG_STRUCT.pack(
         d["period_us"], d["enc_cpr"], d["enc1_dir"], d["enc2_dir"], d["wheel_radius"],
         d["half_track"], *d["mount"], d["ins_baud"], d["radio_baud"], d["ins_rate_div"],
         d["xbee_mode"], d["xbee_samples_per_frame"], d["xbee_dest_addr"], d["contact_threshold"],
         d["contact_hysteresis"], d["max_wheel_rate"], d["contact_debounce"], d["stream_at_boot"],
-        d["reserved"], d["ins_reply_timeout_ms"], d["ins_max_retries"], d["rate_window_max_us"])
+        d["reserved"], d["ins_reply_timeout_ms"], d["ins_max_retries"], d["rate_window_max_us"],
+        d["link_rf_payload"], d["link_max_decimation"], d["xbee_tx_status"], d["link_max_age_ms"],
+        d["link_probe_ms"])
 
 
 def fnv1a32(data: bytes) -> int:
@@ -150,6 +166,7 @@ def load_library(path: Path | None = None) -> ctypes.CDLL:
                                  ctypes.POINTER(EdgeCapture)]),
         "rfv_core_cpu_sample": (None, [P, ctypes.c_uint32, ctypes.c_uint32]),
         "rfv_core_get_state": (None, [P, ctypes.POINTER(State)]),
+        "rfv_core_get_link_state": (None, [P, ctypes.POINTER(LinkState)]),
     }
     for name, (res, args) in sigs.items():
         fn = getattr(lib, name)
@@ -380,6 +397,12 @@ class FirmwareCore:
 
     def cpu_sample(self, busy_cycles: int, period_cycles: int) -> None:
         self._lib.rfv_core_cpu_sample(self._h, int(busy_cycles), int(period_cycles))
+
+    def link_state(self) -> dict:
+        """rfv_link_state: what became of the telemetry samples (see core_c_api.h)."""
+        st = LinkState()
+        self._lib.rfv_core_get_link_state(self._h, ctypes.byref(st))
+        return {name: getattr(st, name) for name, _ in LinkState._fields_}
 
     def state(self) -> dict:
         st = State()

@@ -1,7 +1,7 @@
 """Recorded tick inputs: every call a board makes into the firmware core, in order.
 
 A tick file is the exact sequence of C ABI calls (firmware/core/include/rfv/core_c_api.h,
-RFV_CORE_API_VERSION 1) that a board made into one core, with their arguments and the bytes
+RFV_CORE_API_VERSION 2) that a board made into one core, with their arguments and the bytes
 it fed. Replaying it into a fresh core built for any target (the host library
 build/host/librfv_core.so, or the Cortex-M7 image on QEMU mps2-an500, see
 firmware/boards/mps2_an500/tick_runner.cpp) repeats the run: the core reads no clock, so the
@@ -15,14 +15,14 @@ memcpy). Header, 32 bytes then the configuration and the metadata::
     offset size
      0      8   magic  b"RFVTICK\\0"
      8      2   u16 format version (1)
-    10      2   u16 header size H: offset of the first record (32 + 96 + meta length)
+    10      2   u16 header size H: offset of the first record (32 + 104 + meta length)
     12      4   u32 record section length in bytes
     16      4   u32 number of TICK records
     20      4   u32 CRC-32 (zlib/IEEE 802.3) of the record section
-    24      2   u16 configuration length (96 = sizeof(rfv_config))
+    24      2   u16 configuration length (104 = sizeof(rfv_config))
     26      2   u16 metadata length
-    28      4   u32 RFV_CORE_API_VERSION the calls were recorded against (1)
-    32     96   rfv_config, the bytes passed to rfv_core_create (little-endian, as in memory)
+    28      4   u32 RFV_CORE_API_VERSION the calls were recorded against (2)
+    32    104   rfv_config, the bytes passed to rfv_core_create (little-endian, as in memory)
    128      m   metadata: UTF-8 JSON object (scenario, seed, source; ignored by the replayers)
 
 Records follow at offset H, each an opcode byte and its arguments; one record is one call:
@@ -66,8 +66,8 @@ from rfv.errors import RfvError
 
 MAGIC = b"RFVTICK\x00"
 VERSION = 1
-CORE_API_VERSION = 1
-CONFIG_SIZE = 96
+CORE_API_VERSION = 2
+CONFIG_SIZE = 104
 HEADER = struct.Struct("<8sHHIIIHHI")  # 32 bytes, see the module docstring
 assert HEADER.size == 32
 
@@ -155,7 +155,7 @@ class TickFile:
 
 
 def _config_bytes(config) -> bytes:
-    """The 96 rfv_config bytes from bytes or a ctypes structure (anything bytes() accepts)."""
+    """The 104 rfv_config bytes from bytes or a ctypes structure (anything bytes() accepts)."""
     raw = bytes(config)
     if len(raw) != CONFIG_SIZE:
         raise RfvError(f"configuration is {len(raw)} bytes, rfv_config is {CONFIG_SIZE}")

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "a2614f34dfd80b08f1bb9ad7d7c934a956ac681ac42d3bbfd8b77a518109ca8c"
+DEFINITION_SHA256 = "83c93fd920f28616e5256da5eda089dd0ae6b901b52708aa9549919488e42936"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -571,6 +571,85 @@ MESSAGES: dict[str, MessageSpec] = {
         min_payload=69,
         max_payload=69,
     ),
+    "LinkStatus": MessageSpec(
+        name="LinkStatus",
+        id=0x04,
+        direction="board_to_host",
+        doc="Sent right after Status (about once a second) while the telemetry goes out in TelemetryBatch frames: what became of every telemetry sample since boot, the declared decimation and the XBee's transmit statuses.",
+        fields=(
+            FieldSpec(
+                name="samples_taken", type="u32", offset=0, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='telemetry samples computed while streaming (one per period)',
+            ),
+            FieldSpec(
+                name="samples_not_sent", type="u32", offset=4, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples left out by the declared decimation (only every k-th is sent)',
+            ),
+            FieldSpec(
+                name="samples_queued", type="u32", offset=8, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples in batch frames put in the radio TX queue',
+            ),
+            FieldSpec(
+                name="samples_dropped", type="u32", offset=12, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples in batch frames dropped at the MCU: the radio TX queue was full',
+            ),
+            FieldSpec(
+                name="samples_sent", type="u32", offset=16, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='queued samples whose frame left the TX queue for the radio UART',
+            ),
+            FieldSpec(
+                name="tx_status_ok", type="u16", offset=20, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc="XBee 0x8B transmit statuses 'delivered' (saturating count)",
+            ),
+            FieldSpec(
+                name="tx_status_failed", type="u16", offset=22, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='XBee 0x8B transmit statuses with a failure (saturating count)',
+            ),
+            FieldSpec(
+                name="decimation", type="u8", offset=24, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='declared decimation k now (every k-th sample is sent)',
+            ),
+            FieldSpec(
+                name="batch_pending", type="u8", offset=25, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='samples in the batch being filled (not yet queued)',
+            ),
+            FieldSpec(
+                name="queue_bytes", type="u16", offset=26, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='bytes waiting in the radio TX queue',
+            ),
+            FieldSpec(
+                name="rf_payload", type="u16", offset=28, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='RF data bytes per packet the batches are sized for (link_rf_payload)',
+            ),
+        ),
+        payload_size=30,
+        frame_size=36,
+        saturation_flag=None,
+        min_payload=30,
+        max_payload=30,
+    ),
 }
 MESSAGES_BY_ID: dict[int, MessageSpec] = {m.id: m for m in MESSAGES.values()}
 
@@ -580,6 +659,7 @@ STATUS_ID = 0x02
 COMMAND_ID = 0x10
 ACK_ID = 0x11
 CONFIG_ID = 0x12
+LINKSTATUS_ID = 0x04
 
 # construct Structs of the payloads, one per message
 STRUCTS: dict[str, cs.Struct] = {
@@ -655,5 +735,18 @@ STRUCTS: dict[str, cs.Struct] = {
         "ins_rate_div" / cs.Int16ul,
         "period" / cs.Int16ul,
         "contact_threshold" / cs.Float32l,
+    ),
+    "LinkStatus": cs.Struct(
+        "samples_taken" / cs.Int32ul,
+        "samples_not_sent" / cs.Int32ul,
+        "samples_queued" / cs.Int32ul,
+        "samples_dropped" / cs.Int32ul,
+        "samples_sent" / cs.Int32ul,
+        "tx_status_ok" / cs.Int16ul,
+        "tx_status_failed" / cs.Int16ul,
+        "decimation" / cs.Int8ul,
+        "batch_pending" / cs.Int8ul,
+        "queue_bytes" / cs.Int16ul,
+        "rf_payload" / cs.Int16ul,
     ),
 }

@@ -135,6 +135,12 @@ PROFILE_NAMES = (IDEAL, *PROFILES)
 DEFAULT_RADIO = IDEAL
 
 
+def link_config(name: str, api: bool) -> dict:
+    """The firmware configuration (rfv_config fields) of a board on this profile: TelemetryBatch
+    frames filling the profile's RF data limit, and in API mode 0x8B transmit statuses."""
+    return {"link_rf_payload": profile(name).max_rf_payload, "xbee_tx_status": 1 if api else 0}
+
+
 def profile(name: str) -> AirProfile:
     try:
         return PROFILES[name]

@@ -29,6 +29,7 @@ from typing import Callable
 import numpy as np
 
 from rfv.sil import plant as plant_mod
+from rfv.sil.air import link_config
 from rfv.sil.radio import LinkFaults, XbeePair
 from rfv.sil.sensors.encoder import EncoderPlan, QuadratureEncoder
 from rfv.sil.sensors.frames import check_rotation
@@ -83,6 +84,8 @@ class SimBoard:
         if cfg.xbee not in XBEE_MODES:
             raise ValueError(f"xbee must be one of {', '.join(XBEE_MODES)}, got {cfg.xbee!r}")
         fw = {"wheel_radius": p.R, "half_track": p.L, "xbee_mode": XBEE_MODES[cfg.xbee]}
+        if cfg.radio != "ideal":  # the firmware's link sized for the profile (rfv.sil.air.link_config)
+            fw.update(link_config(cfg.radio, cfg.xbee != "transparent"))
         fw.update(cfg.firmware)
         self.fw_config = make_config(**fw)
         self.period = self.fw_config.period_us * 1e-6

@@ -10,7 +10,9 @@
 //   3. latch the newest INS sample; fresh only if at most one period old (else ins_stale++).
 //   4. Eq. 58 (sigma_dot, alpha_dot with gamma), Eq. 61 (yF_dot), Eq. 62 (sigma_dot_odom),
 //      contact flag (ContactDetector).
-//   5. queue one Telemetry frame if streaming; a Status frame every second.
+//   5. queue one Telemetry frame if streaming (or, with link_rf_payload > 0, add the sample to
+//      the TelemetryBatch being filled: LinkBatcher); a Status frame every second (and then
+//      LinkStatus on the batch link).
 // Fault handling: a VN-100 that stops answering shows as ins_fault + ins_state NOT_ANSWERING and
 // is reconfigured; encoder glitches are flagged and restart that wheel's rate estimate; a full
 // radio TX queue drops whole frames (tx_drops) and the sequence number still advances so the host
@@ -26,6 +28,7 @@
 #include "rfv/core_c_api.h"
 #include "rfv/encoder.hpp"
 #include "rfv/estimator.hpp"
+#include "rfv/link_batcher.hpp"
 #include "rfv/vn100_config.hpp"
 #include "rfv/vn100_parser.hpp"
 #include "rfv/wheel_rate.hpp"
@@ -48,13 +51,19 @@ public:
     size_t feed_ins(const uint8_t* data, size_t len);
     size_t take_ins_tx(uint8_t* out, size_t max) { return ins_tx_.pop(out, max); }
     size_t feed_radio(const uint8_t* data, size_t len);
-    size_t take_radio_tx(uint8_t* out, size_t max) { return radio_tx_.pop(out, max); }
+    size_t take_radio_tx(uint8_t* out, size_t max) {
+        const size_t n = radio_tx_.pop(out, max);
+        radio_taken_ += n;
+        if (link_.enabled()) link_.on_taken(radio_taken_);
+        return n;
+    }
 
     void poll(uint64_t now_us);
     void tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_capture* edges);
     void cpu_sample(uint32_t busy_cycles, uint32_t period_cycles);
 
     void get_state(rfv_state* out) const;
+    void get_link_state(rfv_link_state* out) const;
     const Config& config() const { return cfg_; }
 
 private:
@@ -66,6 +75,10 @@ private:
     void send_telemetry(uint64_t now_us);
     void send_status(uint64_t now_us);
     void send_config();
+    void send_batch_sample(const proto::Telemetry& t);
+    void flush_batch();
+    void emit_batch(const uint8_t* frame, size_t len, size_t samples);
+    void send_link_status();
 
     Config cfg_;
     Mat3 mount_{};
@@ -81,6 +94,8 @@ private:
     proto::FrameParser host_parser_;
     XbeeRx xbee_rx_;
     proto::XbeePacker packer_;
+    LinkBatcher link_;
+    uint64_t radio_taken_ = 0;  // bytes the board took from radio_tx_ since boot
 
     EncoderChannel enc_[2];
     WheelRateEstimator rate_[2];

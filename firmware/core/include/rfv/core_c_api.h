@@ -48,12 +48,12 @@ extern "C" {
 #endif
 
 /* Bumped whenever a struct or a function signature of this header changes. */
-#define RFV_CORE_API_VERSION 1
+#define RFV_CORE_API_VERSION 2
 
 /*
- * Configuration: the one struct (C++ side: rfv::Config is this struct). 96 bytes, no padding,
+ * Configuration: the one struct (C++ side: rfv::Config is this struct). 104 bytes, no padding,
  * little-endian on every target. config hash = FNV-1a 32 (offset basis 0x811C9DC5, prime
- * 0x01000193) over these 96 bytes in memory order, i.e. over the fields below serialised
+ * 0x01000193) over these 104 bytes in memory order, i.e. over the fields below serialised
  * little-endian in this order (floats as IEEE-754 binary32 bit patterns, `reserved` included
  * and required to be 0). The hash is reported in Status.config_hash and Config.config_hash.
  */
@@ -82,6 +82,15 @@ typedef struct rfv_config {
     uint16_t ins_max_retries;     /* VN-100: retries of one write before NOT_ANSWERING */
     uint32_t rate_window_max_us;  /* wheel-rate estimator: longest edge window [us]; below
                                      4 counts per window the rate is bounded towards 0 */
+    uint16_t link_rf_payload;     /* 0: one Telemetry frame per period; else TelemetryBatch frames
+                                     of at most this many bytes, one per RF packet (the radio's
+                                     RF data limit: 100 on S2C 802.15.4, 84 on ZigBee unicast) */
+    uint8_t link_max_decimation;  /* batch link: largest declared decimation k (1..16; 1: never) */
+    uint8_t xbee_tx_status;       /* API mode: 1 = requests carry a frame id, 0x8B statuses counted */
+    uint16_t link_max_age_ms;     /* batch link: a batch goes out when its first sample is this old
+                                     [ms], full or not (0: only when full) */
+    uint16_t link_probe_ms;       /* batch link: time with at most one packet queued before the
+                                     link tries k - 1 [ms] */
 } rfv_config;
 
 /* Encoder edge capture, one per wheel, read by the board at the tick.
@@ -150,7 +159,7 @@ RFV_API void rfv_config_default(rfv_config* out);
  * (e.g. "enc1_dir must be +1 or -1"). */
 RFV_API const char* rfv_config_check(const rfv_config* cfg);
 
-/* FNV-1a 32 over the 96 configuration bytes (see rfv_config). */
+/* FNV-1a 32 over the 104 configuration bytes (see rfv_config). */
 RFV_API uint32_t rfv_config_hash(const rfv_config* cfg);
 
 /* A new core in its boot state with a copy of *cfg (NULL: the default configuration).
@@ -200,6 +209,22 @@ RFV_API void rfv_core_cpu_sample(rfv_core* core, uint32_t busy_cycles, uint32_t 
 
 /* Snapshot of the state (see rfv_state). */
 RFV_API void rfv_core_get_state(const rfv_core* core, rfv_state* out);
+
+/* The telemetry link's counters (the LinkStatus message's figures, unsaturated): every sample
+ * of a streaming tick is taken, then not sent (declared decimation), or queued in a batch frame
+ * in the radio TX queue, or dropped with its frame at the MCU (queue full); a queued sample is
+ * sent when its frame has left the queue. All zero unless link_rf_payload > 0 (tx statuses:
+ * also in API mode with xbee_tx_status). 32 bytes, no padding. */
+typedef struct rfv_link_state {
+    uint32_t samples_taken, samples_not_sent, samples_queued, samples_dropped, samples_sent;
+    uint32_t tx_status_ok;        /* 0x8B transmit statuses "delivered" received from the XBee */
+    uint32_t tx_status_failed;    /* 0x8B transmit statuses with a failure */
+    uint16_t queue_bytes;         /* bytes in the radio TX queue */
+    uint8_t decimation;           /* declared decimation k now */
+    uint8_t batch_pending;        /* samples in the batch being filled */
+} rfv_link_state;
+
+RFV_API void rfv_core_get_link_state(const rfv_core* core, rfv_link_state* out);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,118 @@
+"""The telemetry link on the real radio profiles (rfv.sil.air) with the firmware's batch link
+(TelemetryBatch frames of the profile's RF data limit, declared decimation, LinkStatus):
+
+* 802.15.4, yaw-kick and straight-roll, 60 simulated s: every 2 ms sample arrives (0 lost, 0 not
+  sent, 0 dropped), the channel busy <= 70 %, <= 20 bytes on the air per sample;
+* ZigBee 1 hop: the link declares a decimation, nothing is lost silently (every missing sample
+  is declared not sent or counted), CTS leaves 0 bytes dropped in the XBee;
+* the host's accounting from the batch headers equals the board's counters.
+The 10-minute runs and the printed figures are benchmarks/bench_link.py."""
+
+import pytest
+
+from rfv.capture.link import account
+from rfv.protocol.stream import decode_all
+from rfv.sil import air, scenarios
+from rfv.sil.board import SimBoard
+
+
+def _run(name, radio, seconds, xbee="api", **kw):
+    b = SimBoard(scenarios.get(name).board_config(xbee=xbee, radio=radio, **kw))
+    data = b.run(seconds)
+    link, m, t = b.core_obj.link_state(), b.radio.module, b.t
+    data += b.flush_radio()
+    frames, dec = decode_all(data)
+    b.close()
+    return frames, dec, link, m, t
+
+
+def _batches(frames):
+    return [(f.batch.first_index, f.batch.count, f.batch.decimation) for f in frames if f.name == "TelemetryBatch"]
+
+
+@pytest.mark.parametrize("name", ["yaw-kick", "straight-roll"])
+def test_802154_delivers_every_sample_within_70_percent(name):
+    frames, dec, link, m, t = _run(name, "802.15.4", 60.0)
+    idx = [i for f in frames if f.name == "TelemetryBatch" for i in f.batch.index]
+    taken = link["samples_taken"]
+    assert taken == 30000 and link["samples_not_sent"] == 0 and link["samples_dropped"] == 0
+    # every sample taken arrived, except those still in the batch being filled at the end
+    assert idx == list(range(taken - link["batch_pending"]))
+    assert dec.crc_failures == 0 and m.bytes_dropped == 0 and link["tx_status_failed"] == 0
+    assert m.utilisation(t) <= 0.70
+    assert m.air_bytes / len(idx) <= 20.0
+
+
+def test_zigbee_declares_its_decimation_and_loses_nothing_silently():
+    frames, dec, link, m, t = _run("yaw-kick", "zigbee", 20.0)
+    acc = account(_batches(frames))
+    assert m.bytes_dropped == 0  # CTS: nothing dropped inside the XBee
+    assert acc["samples_lost"] == 0 and link["samples_dropped"] == 0
+    assert max(acc["decimations"]) >= 2  # 500 Hz does not fit 35 kb/s: a declared decimation
+    # the board's accounting closes: taken = not sent + queued + dropped + still being batched
+    assert link["samples_taken"] == (link["samples_not_sent"] + link["samples_queued"] + link["samples_dropped"]
+                                     + link["batch_pending"])
+    # and the host sees exactly what the board queued (all sent: the run's tail was flushed)
+    assert acc["samples_received"] == link["samples_queued"]
+    # every index from the first to the last sample received is received, not sent or lost
+    assert _batches(frames)[0][0] == 0 and acc["index_span"] == _last_index(frames) + 1
+    assert acc["samples_received"] + acc["samples_not_sent"] + acc["samples_lost"] == acc["index_span"]
+    rate = acc["samples_received"] / t
+    assert 200 <= rate <= 320  # about 250 samples/s: k = 2 most of the time (35 kb/s carries ~300)
+
+
+def _last_index(frames):
+    return max(int(f.batch.index[-1]) for f in frames if f.name == "TelemetryBatch")
+
+
+def test_link_status_rides_with_status_and_matches_the_board():
+    frames, dec, link, m, t = _run("straight-roll", "zigbee-ed", 6.0)
+    ls = [f for f in frames if f.name == "LinkStatus"]
+    st = [f for f in frames if f.name == "Status"]
+    assert len(ls) == len(st) == 6
+    last = ls[-1].fields
+    assert last["samples_taken"] == 3000 and last["rf_payload"] == air.profile("zigbee-ed").max_rf_payload
+    assert last["decimation"] >= 2 and last["samples_not_sent"] > 0
+    assert last["tx_status_ok"] > 100 and last["tx_status_failed"] == 0  # 0x8B statuses counted
+    assert last["samples_taken"] == (last["samples_not_sent"] + last["samples_queued"] + last["samples_dropped"]
+                                     + last["batch_pending"])
+
+
+def test_account_tells_not_sent_from_lost():
+    # k = 1 batches 0..4, 5..9, then 15..19: 10..14 lost; then k = 2 from 20: 20, 22, 24;
+    # then a k = 2 batch lost (26, 28) and 30, 32 arrive; then k = 3 from 33
+    batches = [(0, 5, 1), (5, 5, 1), (15, 5, 1), (20, 3, 2), (30, 2, 2), (33, 2, 3)]
+    a = account(batches)
+    assert a["samples_received"] == 22 and a["samples_lost"] == 5 + 2  # 10..14; 26, 28
+    assert a["samples_not_sent"] == 2 + 3 + 1 + 2  # 21, 23; 25, 27, 29; 31; 34, 35
+    assert a["decimation"] == 3 and a["decimations"] == [1, 2, 3] and a["index_span"] == 37
+    # a restart (index back to 0) starts a new segment, not a loss
+    b = account([(0, 5, 1), (5, 5, 1), (0, 5, 1)])
+    assert b["samples_lost"] == 0 and b["segments"] == 2 and b["index_span"] == 15
+
+
+def test_rfv_stats_shows_the_link(tmp_path, capsys):
+    import json
+
+    from hostsupport import record_bytes
+    from rfv.cli import main
+
+    b = SimBoard(scenarios.get("yaw-kick").board_config(xbee="api", radio="zigbee"))
+    data = b.run(8.0)
+    link, m, t = b.core_obj.link_state(), b.radio.module, b.t
+    b.close()
+    cap = tmp_path / "z.mcap"
+    record_bytes(cap, data)
+    assert main(["stats", str(cap), "--radio", "zigbee", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)["link"]
+    assert s["samples_lost"] == 0 and s["decimation"] >= 2 and s["board_samples_dropped"] == 0
+    assert s["samples_received"] + s["samples_not_sent"] == s["index_span"]
+    assert 200 <= s["effective_rate_hz"] <= 320
+    # the air share from the received packets agrees with the simulated channel's (both use
+    # Digi's 35 kb/s per full packet; the capture misses the packets still on the air at the end)
+    assert s["utilisation"] == pytest.approx(m.busy_s / t, abs=0.05) and s["rf_packets"] <= m.packets
+    assert main(["stats", str(cap), "--radio", "zigbee"]) == 0
+    text = capsys.readouterr().out
+    assert "declared decimation" in text and "% of the zigbee channel" in text and "0 lost" in text
+    assert main(["stats", str(cap), "--radio", "wifi"]) == 2
+    assert "unknown radio profile 'wifi'" in capsys.readouterr().err

@@ -1,0 +1,115 @@
+"""Link figures of a received stream: which telemetry samples arrived, which the board declared
+not sent (the TelemetryBatch decimation), which were lost, the effective sample rate, and the
+share of a radio profile's air time the received packets used (rfv stats).
+
+The accounting is exact from the batch headers: a batch carries samples first_index + i k (the
+k - 1 between two of them were not sent). Between two consecutive batches A and B of one boot
+(B.first_index > A's last index):
+
+* same k: the indices on A's grid between them were sent and did not arrive (lost); the others
+  were not sent;
+* k changed: B's first sample should be the first multiple of B's k after A's last; B's grid
+  points before B.first_index were lost, everything else between them was not sent.
+
+A batch whose first_index does not move forward starts a new boot segment (board restart).
+The board's own counters (the last LinkStatus) add the samples dropped at the MCU (TX queue full)
+and the XBee's transmit-status failures.
+"""
+
+from __future__ import annotations
+
+from rfv.protocol import xbee
+
+
+def account(batches) -> dict:
+    """batches: (first_index, count, decimation) in arrival order -> received, not_sent, lost,
+    decimation (last k), decimations seen, index span, segments."""
+    received = not_sent = lost = 0
+    span = 0
+    segments = 0
+    ks: set[int] = set()
+    last = None  # (last index, k) of the previous batch
+    seg_first = None
+    k = 1
+    for first, count, k in batches:
+        first, count, k = int(first), int(count), max(1, int(k))
+        ks.add(k)
+        end = first + (count - 1) * k
+        if last is None or first <= last[0]:
+            if seg_first is not None:
+                span += last[0] - seg_first + 1
+            segments += 1
+            seg_first = first
+        else:
+            prev, kp = last
+            gap = first - prev - 1
+            if kp == k:
+                miss = (first - prev) // k - 1
+            else:
+                expected = (prev // k + 1) * k
+                miss = max(0, (first - expected) // k)
+            lost += miss
+            not_sent += gap - miss
+        received += count
+        not_sent += (count - 1) * (k - 1)  # inside a batch: the k - 1 samples between two
+        last = (end, k)
+    if last is not None and seg_first is not None:
+        span += last[0] - seg_first + 1
+    return {"samples_received": received, "samples_not_sent": not_sent, "samples_lost": lost,
+            "decimation": k if last is not None else 0, "decimations": sorted(ks),
+            "index_span": span, "segments": segments}
+
+
+def rf_packet_sizes(raw: bytes, mode: str, frame_sizes: list[int]) -> list[int]:
+    """RF data bytes of each received packet: from the API receive frames when the laptop XBee
+    is in API mode, else each protocol frame counted as one packet (the firmware sends one batch
+    frame per packet and idles between them, so the XBee's packetiser cuts there)."""
+    if mode == "api":
+        frames = xbee.ApiFrameParser().feed(raw, final=True)
+        return [len(f.rf_data) for f in frames if f.rf_data is not None and f.frame_type != xbee.TRANSMIT_REQUEST]
+    return list(frame_sizes)
+
+
+def link_figures(res, raw: bytes, period_s: float, duration_s: float, air_time=None, radio: str = "") -> dict:
+    """The link lines of rfv stats from a bulk DecodeResult (res.other holds the batch headers
+    and LinkStatus messages). air_time: RF data bytes -> channel time [s] of one packet on the
+    radio profile (rfv.sil.air), for the utilisation (over the board-clock span of the samples,
+    else the capture's duration); None leaves it out."""
+    batches = [(o["first_index"], o["count"], o["decimation"]) for o in res.other if o["name"] == "TelemetryBatch"]
+    out = account(batches)
+    out["batches"] = len(batches)
+    span_s = out["index_span"] * period_s
+    out["effective_rate_hz"] = out["samples_received"] / span_s if span_s > 0 else 0.0
+    ls = [o for o in res.other if o["name"] == "LinkStatus"]
+    if ls:
+        last = ls[-1]
+        out.update(board_samples_taken=last["samples_taken"], board_samples_dropped=last["samples_dropped"],
+                   board_samples_not_sent=last["samples_not_sent"], tx_status_failed=last["tx_status_failed"],
+                   tx_status_ok=last["tx_status_ok"], rf_payload=last["rf_payload"])
+    span = span_s if span_s > 0 else duration_s  # the board's clock when batches tell it
+    if air_time is not None and span > 0:
+        offsets = [o["offset"] for o in res.other] + [int(x) for x in (res.telemetry_offsets if
+                                                                      res.telemetry_offsets is not None else [])]
+        offsets = sorted(offsets) + [len(raw)]
+        sizes = rf_packet_sizes(raw, res.mode, [b - a for a, b in zip(offsets[:-1], offsets[1:])])
+        out["radio"] = radio
+        out["utilisation"] = sum(air_time(n) for n in sizes) / span
+        out["rf_packets"] = len(sizes)
+    return out
+
+
+def format_link(s: dict) -> list[str]:
+    if not s.get("batches"):
+        return []
+    lines = [f"link          {s['samples_received']} samples in {s['batches']} batches, effective "
+             f"{s['effective_rate_hz']:.1f} samples/s, decimation k = {s['decimation']}"
+             + (f" (seen {', '.join(map(str, s['decimations']))})" if len(s['decimations']) > 1 else ""),
+             f"samples       {s['samples_not_sent']} not sent (declared decimation), {s['samples_lost']} lost"
+             + (f", {s['board_samples_dropped']} dropped at the board (TX queue full)"
+                if "board_samples_dropped" in s else "")]
+    if "tx_status_failed" in s:
+        lines.append(f"tx status     {s['tx_status_ok']} delivered, {s['tx_status_failed']} failed (board XBee)")
+    if "utilisation" in s:
+        lines.append(f"air           {100 * s['utilisation']:.1f} % of the {s['radio']} channel "
+                     f"({s['rf_packets']} RF packets)")
+    return lines
