@@ -39,6 +39,7 @@ def _case(name, radio, seconds):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(7200)  # six 10-minute lockstep runs: minutes of wall time on a loaded machine
 def test_link_profiles_ten_minutes():
     print(f"\nload average {os.getloadavg()[0]:.2f}; {MINUTES:g} simulated minutes per case")
     single = air.profile("802.15.4")

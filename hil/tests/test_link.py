@@ -116,3 +116,32 @@ def test_rfv_stats_shows_the_link(tmp_path, capsys):
     assert "declared decimation" in text and "% of the zigbee channel" in text and "0 lost" in text
     assert main(["stats", str(cap), "--radio", "wifi"]) == 2
     assert "unknown radio profile 'wifi'" in capsys.readouterr().err
+
+
+def test_live_window_shows_the_link(qtbot):
+    import serial
+
+    from rfv.live import LiveWindow
+
+    b = SimBoard(scenarios.get("yaw-kick").board_config(xbee="api", radio="zigbee"))
+    data = b.run(6.0)
+    b.close()
+    frames, _ = decode_all(data)
+    want = sum(f.batch.count for f in frames if f.name == "TelemetryBatch")
+    prof = air.profile("zigbee")
+    port = serial.serial_for_url("loop://", timeout=0.02)
+    w = LiveWindow(port, title="rfv live (link test)", air_time=lambda n: prof.air_time(int(n), 0), radio="zigbee")
+    qtbot.addWidget(w)
+    w.show()
+    try:
+        for k in range(0, len(data), 2000):
+            port.write(data[k:k + 2000])
+            qtbot.wait(20)
+        qtbot.waitUntil(lambda: w.link.received == want, timeout=20000)
+        qtbot.waitUntil(lambda: "lost 0" in w.health.text(), timeout=5000)
+        text = w.health.text()
+        assert f"k={w.link.k}" in text and w.link.k >= 2 and "not sent" in text
+        assert "board dropped 0" in text and "% zigbee" in text
+        assert w.link.lost == 0 and w.link.received + w.link.not_sent == w.link.index_span
+    finally:
+        w.stop()

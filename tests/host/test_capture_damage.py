@@ -139,8 +139,17 @@ def test_unclosed_capture_resynchronises_on_the_next_valid_chunk(tmp_path):
     w = record_bytes(path, data, flush_interval=0.0, close=False)
     w.flush()  # killed: no summary, no chunk index
     whole = bytearray(path.read_bytes())
-    # zero 3000 bytes in the middle: the end of one chunk, a few whole ones, the start of one
-    k = len(whole) // 2
+    # zero 3000 bytes in the middle: the end of one chunk, a few whole ones, the start of one.
+    # k is inside a chunk (50 bytes before its end): bytes zeroed in a record the reader does
+    # not check (a message index after a chunk) are no damage to the data, so starting there
+    # would make where the damage is seen depend on the file's record layout.
+    off, k = 8, None
+    while k is None and off + 9 <= len(whole):
+        op, ln = whole[off], int.from_bytes(whole[off + 1:off + 9], "little")
+        if op == 0x06 and off >= len(whole) // 2:  # a chunk record in the second half
+            k = off + 9 + ln - 50
+        off += 9 + ln
+    assert k is not None
     for j in range(k, k + 3000):
         whole[j] = 0
     bad = tmp_path / "unclosed-bad.mcap"

@@ -21,25 +21,28 @@ from __future__ import annotations
 from rfv.protocol import xbee
 
 
-def account(batches) -> dict:
-    """batches: (first_index, count, decimation) in arrival order -> received, not_sent, lost,
-    decimation (last k), decimations seen, index span, segments."""
-    received = not_sent = lost = 0
-    span = 0
-    segments = 0
-    ks: set[int] = set()
-    last = None  # (last index, k) of the previous batch
-    seg_first = None
-    k = 1
-    for first, count, k in batches:
+class LinkAccount:
+    """The accounting above, batch by batch (rfv live feeds it as frames arrive)."""
+
+    def __init__(self) -> None:
+        self.received = self.not_sent = self.lost = 0
+        self.span = 0  # indices covered by the closed segments
+        self.segments = 0
+        self.decimations: set[int] = set()
+        self.k = 0
+        self._last = None  # (last index, k) of the previous batch
+        self._seg_first = None
+
+    def add(self, first: int, count: int, k: int) -> None:
         first, count, k = int(first), int(count), max(1, int(k))
-        ks.add(k)
+        self.decimations.add(k)
         end = first + (count - 1) * k
+        last = self._last
         if last is None or first <= last[0]:
-            if seg_first is not None:
-                span += last[0] - seg_first + 1
-            segments += 1
-            seg_first = first
+            if self._seg_first is not None:
+                self.span += last[0] - self._seg_first + 1
+            self.segments += 1
+            self._seg_first = first
         else:
             prev, kp = last
             gap = first - prev - 1
@@ -48,16 +51,32 @@ def account(batches) -> dict:
             else:
                 expected = (prev // k + 1) * k
                 miss = max(0, (first - expected) // k)
-            lost += miss
-            not_sent += gap - miss
-        received += count
-        not_sent += (count - 1) * (k - 1)  # inside a batch: the k - 1 samples between two
-        last = (end, k)
-    if last is not None and seg_first is not None:
-        span += last[0] - seg_first + 1
-    return {"samples_received": received, "samples_not_sent": not_sent, "samples_lost": lost,
-            "decimation": k if last is not None else 0, "decimations": sorted(ks),
-            "index_span": span, "segments": segments}
+            self.lost += miss
+            self.not_sent += gap - miss
+        self.received += count
+        self.not_sent += (count - 1) * (k - 1)  # inside a batch: the k - 1 samples between two
+        self._last = (end, k)
+        self.k = k
+
+    @property
+    def index_span(self) -> int:
+        if self._last is None:
+            return 0
+        return self.span + self._last[0] - self._seg_first + 1
+
+    def figures(self) -> dict:
+        return {"samples_received": self.received, "samples_not_sent": self.not_sent,
+                "samples_lost": self.lost, "decimation": self.k, "decimations": sorted(self.decimations),
+                "index_span": self.index_span, "segments": self.segments}
+
+
+def account(batches) -> dict:
+    """batches: (first_index, count, decimation) in arrival order -> received, not_sent, lost,
+    decimation (last k), decimations seen, index span, segments."""
+    acc = LinkAccount()
+    for first, count, k in batches:
+        acc.add(first, count, k)
+    return acc.figures()
 
 
 def rf_packet_sizes(raw: bytes, mode: str, frame_sizes: list[int]) -> list[int]:

@@ -37,6 +37,9 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=positive_seconds, metavar="S",
                    help="close the window after S seconds")
     p.add_argument("--screenshot", metavar="PNG", help="save the window as PNG when it closes")
+    p.add_argument("--radio", default="802.15.4", metavar="PROFILE",
+                   help="radio profile for the link's air share (rfv.sil.air: 802.15.4, zigbee, ...; "
+                        "'ideal' leaves it out; default 802.15.4)")
     p.set_defaults(func=run)
 
 
@@ -44,7 +47,15 @@ def run(args) -> int:
     from rfv.capture import CaptureWriter
     from rfv.live import run_live
 
+    from rfv.sil import air
+
     require_display()
+    if args.radio != air.IDEAL and args.radio not in air.PROFILES:
+        raise RfvError(f"unknown radio profile {args.radio!r} (one of {', '.join(air.PROFILE_NAMES)})")
+    air_time = None
+    if args.radio != air.IDEAL:
+        prof = air.profile(args.radio)
+        air_time = lambda n: prof.air_time(int(round(n)), prof.mean_backoff_units)  # noqa: E731
     if args.record and not args.record.endswith(".mcap"):
         raise RfvError(f"--record {args.record} must end in .mcap")
     writer = None
@@ -62,7 +73,8 @@ def run(args) -> int:
                 writer.write_event(event)
         window = run_live(port, window_s=args.window, recorder=writer,
                           title=f"rfv live {args.port} @ {args.baud}",
-                          duration=args.duration, screenshot=args.screenshot)
+                          duration=args.duration, screenshot=args.screenshot, air_time=air_time,
+                          radio=args.radio)
     finally:
         port.close()
         if writer is not None:

@@ -19,6 +19,7 @@ import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from rfv.errors import RfvError
+from rfv.capture.link import LinkAccount
 from rfv.capture.stream_table import TelemetryAccumulator
 from rfv.live.curve import FastCurve, PlotLayer
 from rfv.live.ring import SampleRing
@@ -149,6 +150,10 @@ class _Ingest(threading.Thread):
                 for fr in frames:
                     if fr.name == "Status":
                         w.last_status = dict(fr.fields)
+                    elif fr.name == "TelemetryBatch":
+                        w.link.add(fr.batch.first_index, fr.batch.count, fr.batch.decimation)
+                    elif fr.name == "LinkStatus":
+                        w.last_link_status = dict(fr.fields)
                 if batch:  # let the port buffer collect a redraw's worth before the next read
                     self.stop.wait(max(0.0, batch - (time.monotonic() - t_read)))
         except BaseException as exc:  # reported on the GUI thread
@@ -179,8 +184,16 @@ class LiveWindow(QtWidgets.QMainWindow):
 
     def __init__(self, source, *, window_s: float = 10.0, history_s: float = 120.0,
                  rate_hz: float = 500.0, recorder=None, title: str = "rfv live",
-                 close_at_end: bool = False, redraw_hz: float = 30.0):
+                 close_at_end: bool = False, redraw_hz: float = 30.0, air_time=None, radio: str = ""):
         super().__init__()
+        # batch link figures (rfv.capture.link): samples received / not sent / lost, and with
+        # air_time (RF data bytes -> channel time of one packet on the radio profile `radio`)
+        # the share of the channel the received packets use
+        self.link = LinkAccount()
+        self.last_link_status: dict | None = None
+        self.air_time = air_time
+        self.radio = radio
+        self._link_hist: deque = deque(maxlen=64)
         self.source = source
         self.recorder = recorder
         self.decoder = StreamDecoder()
@@ -504,6 +517,7 @@ class LiveWindow(QtWidgets.QMainWindow):
             parts.append(tag("INS FAULT" if fault else ("INS fresh" if fresh else "INS STALE"),
                              fresh and not fault))
             parts.append(tag("wheels: contact" if contact else "wheels: airborne", True))
+        parts += self._link_parts(now, tag)
         if self.last_status is not None:
             s = self.last_status
             parts.append(f"fw {s.get('fw_major', 0)}.{s.get('fw_minor', 0)}."
@@ -516,6 +530,29 @@ class LiveWindow(QtWidgets.QMainWindow):
         if self.paused:
             parts.append(tag("PAUSED", False))
         self.health.setText("&nbsp;│&nbsp;".join(parts))
+
+    def _link_parts(self, now: float, tag) -> list[str]:
+        """Batch link: samples/s received over the last second, decimation k, not sent vs lost,
+        dropped at the board (LinkStatus) and the air share of the profile (an estimate from
+        the frames and bytes of the last second, every frame taken as one RF packet)."""
+        a = self.link
+        if a.received == 0:
+            return []
+        self._link_hist.append((now, a.received, self.decoder.frames, self.bytes_received))
+        while len(self._link_hist) > 2 and now - self._link_hist[0][0] > 1.0:
+            self._link_hist.popleft()
+        t0, r0, f0, b0 = self._link_hist[0]
+        dt = now - t0
+        out = [f"{(a.received - r0) / dt:6.1f} samples/s k={a.k}" if dt > 0 else f"k={a.k}",
+               f"not sent {a.not_sent}", tag(f"lost {a.lost}", a.lost == 0)]
+        ls = self.last_link_status
+        if ls is not None:
+            out.append(tag(f"board dropped {ls['samples_dropped']}", ls["samples_dropped"] == 0))
+        frames = self.decoder.frames - f0
+        if self.air_time is not None and dt > 0 and frames > 0:
+            share = frames * self.air_time((self.bytes_received - b0) / frames) / dt
+            out.append(tag(f"air {100 * share:.0f}% {self.radio}", share <= 0.9))
+        return out
 
     # -- cursor readout ------------------------------------------------------------------
     def _mouse_moved(self, pos) -> None:
