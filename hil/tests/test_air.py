@@ -11,6 +11,9 @@ from rfv.sil.board import SimBoard
 from rfv.sil.radio import LinkFaults
 
 
+SINGLE_FRAMES = {"link_rf_payload": 0}  # one 32-byte Telemetry frame per period, not the batch link
+
+
 def _board(name="yaw-kick", **kw):
     return SimBoard(scenarios.get(name).board_config(**kw))
 
@@ -94,7 +97,7 @@ def test_board_on_802154_with_todays_frames_backs_up_and_counts_every_loss(xb):
     """Today's one-frame-per-period stream does not fit 802.15.4: CTS holds the UART, the core's
     queue fills and drops whole frames, counted in tx_drops; the module drops nothing and every
     frame the host misses is one the core counted."""
-    b = _board(xbee=xb, radio="802.15.4")
+    b = _board(xbee=xb, radio="802.15.4", firmware=SINGLE_FRAMES)
     data = b.run(4.0) + b.flush_radio()
     st, m = b.state(), b.radio.module
     assert m.bytes_dropped == 0 and m.frames_broken == 0
@@ -108,7 +111,7 @@ def test_board_on_802154_with_todays_frames_backs_up_and_counts_every_loss(xb):
 
 
 def test_board_ignoring_cts_loses_bytes_inside_the_module():
-    b = _board(xbee="api", radio="802.15.4", honour_cts=False)
+    b = _board(xbee="api", radio="802.15.4", honour_cts=False, firmware=SINGLE_FRAMES)
     data = b.run(2.0) + b.flush_radio()
     m, st = b.radio.module, b.state()
     assert m.bytes_dropped > 2000 and m.frames_broken > 50 and st["tx_drops"] == 0

@@ -18,6 +18,8 @@ and the XBee's transmit-status failures.
 
 from __future__ import annotations
 
+import numpy as np
+
 from rfv.protocol import xbee
 
 
@@ -89,14 +91,29 @@ def rf_packet_sizes(raw: bytes, mode: str, frame_sizes: list[int]) -> list[int]:
     return list(frame_sizes)
 
 
+def batches_of(res) -> list[tuple[int, int, int]]:
+    """(first_index, count, decimation) of every TelemetryBatch frame of a bulk DecodeResult: its
+    samples are rows of the telemetry table (columns index and decimation, one frame offset per
+    batch), or, from decoders that keep batch headers apart, entries of res.other."""
+    tel = res.telemetry
+    if len(tel) and "index" in (tel.dtype.names or ()) and res.telemetry_offsets is not None:
+        sel = tel["index"] >= 0
+        offs = np.asarray(res.telemetry_offsets)[sel]
+        idx, dec = tel["index"][sel], tel["decimation"][sel]
+        if offs.size:
+            starts = np.flatnonzero(np.r_[True, offs[1:] != offs[:-1]])
+            counts = np.diff(np.r_[starts, offs.size])
+            return [(int(i), int(c), int(k)) for i, c, k in zip(idx[starts], counts, dec[starts])]
+    return [(o["first_index"], o["count"], o["decimation"]) for o in res.other if o["name"] == "TelemetryBatch"]
+
+
 def link_figures(res, raw: bytes, period_s: float, duration_s: float, air_time=None, radio: str = "") -> dict:
     """The link lines of rfv stats from a bulk DecodeResult (res.other holds the batch headers
     and LinkStatus messages). air_time: RF data bytes -> channel time [s] of one packet on the
     radio profile (rfv.sil.air), for the utilisation (over the board-clock span of the samples,
     else the capture's duration); None leaves it out."""
-    batches = [(o["first_index"], o["count"], o["decimation"]) for o in res.other if o["name"] == "TelemetryBatch"]
-    out = account(batches)
-    out["batches"] = len(batches)
+    out = account(batches_of(res))
+    out["batches"] = int(res.batch_frames) if getattr(res, "batch_frames", 0) else len(batches_of(res))
     span_s = out["index_span"] * period_s
     out["effective_rate_hz"] = out["samples_received"] / span_s if span_s > 0 else 0.0
     ls = [o for o in res.other if o["name"] == "LinkStatus"]
@@ -107,9 +124,8 @@ def link_figures(res, raw: bytes, period_s: float, duration_s: float, air_time=N
                    tx_status_ok=last["tx_status_ok"], rf_payload=last["rf_payload"])
     span = span_s if span_s > 0 else duration_s  # the board's clock when batches tell it
     if air_time is not None and span > 0:
-        offsets = [o["offset"] for o in res.other] + [int(x) for x in (res.telemetry_offsets if
-                                                                      res.telemetry_offsets is not None else [])]
-        offsets = sorted(offsets) + [len(raw)]
+        tel_offsets = [] if res.telemetry_offsets is None else np.unique(res.telemetry_offsets).tolist()
+        offsets = sorted({int(o["offset"]) for o in res.other} | {int(x) for x in tel_offsets}) + [len(raw)]
         sizes = rf_packet_sizes(raw, res.mode, [b - a for a, b in zip(offsets[:-1], offsets[1:])])
         out["radio"] = radio
         out["utilisation"] = sum(air_time(n) for n in sizes) / span
