@@ -2,7 +2,8 @@
 core (host build of firmware/core via rfv.firmware.core.FirmwareCore) and the XBee pair
 (rfv.sil.radio), advanced one 2 ms period at a time.
 
-Per period [t_{n-1}, t_n] (board time, s; the core sees now_us = round(t * 1e6)):
+Per period [t_{n-1}, t_n] (board time, s; the core sees now_us and edge stamps from the board's
+cycle counter, rfv.sil.sensors.timing: quantised, with interrupt latencies):
 
 1. the plant integrates the period in RK4 sub-steps (truth at the sub-step nodes);
 2. the VN-100 produces what it transmits in the period; every chunk is fed to the core when its
@@ -29,6 +30,7 @@ from rfv.sil import plant as plant_mod
 from rfv.sil.radio import LinkFaults, XbeePair
 from rfv.sil.sensors.encoder import EncoderPlan, QuadratureEncoder
 from rfv.sil.sensors.frames import check_rotation
+from rfv.sil.sensors.timing import BoardClock, BoardTiming
 from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Sim
 from rfv.model.params import Params
 
@@ -57,6 +59,7 @@ class BoardConfig:
     glitches: list = field(default_factory=list)  # (wheel 1|2, t [s], counts, spike)
     resets: list = field(default_factory=list)  # board (MCU) reset times [s]
     use_edges: bool = True
+    timing: BoardTiming = field(default_factory=BoardTiming)  # the board's time base (sensors/timing.py)
     block: int = 25  # periods integrated ahead at once (1 in real time for the lowest latency)
     parallel_physics: bool = False  # integrate the plant in a child process (rfv.sil.physics_worker)
     scenario: str | None = None  # scenario whose inputs the child process rebuilds (body_inputs is not picklable)
@@ -108,6 +111,7 @@ class SimBoard:
         self.radio_bytes_per_tick = self.fw_config.radio_baud / 10.0 * self.period
         self._radio_credit = 0.0
         self._boot_t = 0.0  # board time [s] of the MCU's boot (the core's clock starts there)
+        self.clock = BoardClock(cfg.timing, cfg.seed)
         self._host_in = bytearray()
         self.resets = sorted(cfg.resets)
         self.block = max(1, int(cfg.block))
@@ -151,6 +155,7 @@ class SimBoard:
         UART's queue is lost); the VN-100 keeps power and its configuration."""
         self.core.reset()
         self._boot_t = now - self.period  # the MCU clock restarts; its first tick comes one period later
+        self.clock = BoardClock(self.cfg.timing, self.cfg.seed + 1 + self.n)
         for k in range(2):
             e = self.enc[k]
             th = self.truth_rows[-1][self._ith[k]] if self.truth_rows else 0.0  # the last tick
@@ -223,20 +228,22 @@ class SimBoard:
         if boot:
             e1 = (e1[0], (e1[1] - int(round(boot * 1e9))) % (1 << 32))
             e2 = (e2[0], (e2[1] - int(round(boot * 1e9))) % (1 << 32))
-        now_us = int((t1 - boot) * 1e6 + 0.5)
-        edges = (e1, e2) if self.cfg.use_edges else None
+        clock = self.clock
+        now_us, edges = clock.tick(t1 - boot, (e1, e2))
+        if not self.cfg.use_edges:
+            edges = None
         self._radio_credit += self.radio_bytes_per_tick
         n_take = int(self._radio_credit)
         if self.writer is None and not self.tick_by_tick:
             # one C call for the period (rfv_board_period: the same core calls, in the order below)
-            tx, out = core.period([(int((tc - boot) * 1e6 + 0.5), data) for tc, data in chunks], rx,
+            tx, out = core.period([(min(clock.now_us(tc - boot), now_us), data) for tc, data in chunks], rx,
                                   now_us, c1, c2, edges, n_take)
         else:
             if chunks:
                 feed, poll = core.feed_ins, core.poll
                 for tc, data in chunks:
                     feed(data)
-                    poll(int((tc - boot) * 1e6 + 0.5))
+                    poll(min(clock.now_us(tc - boot), now_us))  # polls precede the tick's read
             if rx:
                 core.feed_radio(rx)
             core.tick(now_us, c1, c2, edges)
