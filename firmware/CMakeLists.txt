@@ -26,6 +26,7 @@ set(RFV_CORE_SOURCES
   core/src/core.cpp
   core/src/encoder.cpp
   core/src/estimator.cpp
+  core/src/health.cpp
   core/src/vn100_config.cpp
   core/src/vn100_parser.cpp
   core/src/wheel_rate.cpp

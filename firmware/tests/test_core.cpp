@@ -18,6 +18,7 @@ struct Rx {
     std::vector<proto::Status> status;
     std::vector<proto::Ack> acks;
     std::vector<proto::Config> configs;
+    std::vector<proto::Health> health;
     std::vector<uint8_t> seqs;
     void drain(Core& c) {
         uint8_t buf[512];
@@ -32,10 +33,12 @@ struct Rx {
                     proto::Status s;
                     proto::Ack a;
                     proto::Config k;
+                    proto::Health h;
                     if (p.decode_as(&t)) tel.push_back(t);
                     else if (p.decode_as(&s)) status.push_back(s);
                     else if (p.decode_as(&a)) acks.push_back(a);
                     else if (p.decode_as(&k)) configs.push_back(k);
+                    else if (p.decode_as(&h)) health.push_back(h);
                 } while (p.next());
             }
         }
@@ -119,7 +122,7 @@ TEST_CASE("a VN-100 that never answers: ins_fault in telemetry, NOT_ANSWERING in
     }
     REQUIRE(rx.status.size() == 1);
     CHECK(rx.status[0].ins_state == proto::InsState::NOT_ANSWERING);
-    CHECK(rx.status[0].ins_config_retries == 3);
+    CHECK(rx.status[0].ins_config_retries == 0);  // the baud search is no retry of a write
     CHECK(rx.status[0].config_hash == config_hash(default_config()));
     CHECK(rx.status[0].ins_stale == 500);
     CHECK((rx.tel.back().flags & proto::TelemetryFlags::ins_fault) != 0);
@@ -140,7 +143,7 @@ TEST_CASE("commands are acknowledged with the command's seq; READ_CONFIG sends C
     command(proto::CommandCode::STOP_STREAM, 0, 41);
     core.tick(2000, 0, 0, nullptr);
     command(proto::CommandCode::READ_CONFIG, 0, 42);
-    command(static_cast<proto::CommandCode>(9), 0, 43);
+    command(static_cast<proto::CommandCode>(200), 0, 43);
     command(proto::CommandCode::ZERO_ENCODERS, 5, 44);
     core.tick(4000, 0, 0, nullptr);
     command(proto::CommandCode::START_STREAM, 0, 45);
@@ -295,4 +298,67 @@ TEST_CASE("XBee API mode: a command inside a 0x90 receive frame is executed and 
     CHECK(s.commands == 1);
     CHECK(s.streaming == 0);
     CHECK(s.acks_sent == 1);
+}
+
+TEST_CASE("Health with every Status: board health, encoders moving and edge timing, commands 10 and 11") {
+    // Defect: UART overruns, ring overflows, missed ticks, DMA errors and the reset cause were
+    // counted on the board (or not at all) and never sent; an encoder whose counter moved while no
+    // edge time arrived (edge timing not wired or dead) went unnoticed.
+    Core core(default_config());
+    rfv_board_health bh{};
+    bh.reset_flags = proto::ResetFlags::iwdg | proto::ResetFlags::pin;
+    bh.fault_kind = uint8_t(proto::FaultKind::BUS_FAULT);
+    bh.fault_cfsr = 0x00008200u;  // BFARVALID | PRECISERR
+    bh.fault_addr = 0x60000000u;
+    bh.fault_pc = 0x08001234u;
+    bh.fault_lr = 0x08000F01u;
+    bh.clock_source = uint8_t(proto::ClockSource::HSI_PLL);
+    bh.uart_overruns = 3;
+    bh.missed_ticks = 70000;  // saturates to 65535 in the message
+    bh.dma_errors = 1;
+    core.set_board_health(bh);
+    // wheel 1: moves 10 counts per tick with an edge each tick; wheel 2: moves, no edge ever
+    rfv_edge_capture e[2] = {{0, 0}, {0, 0}};
+    Rx rx;
+    for (uint64_t k = 1; k <= 500; ++k) {
+        e[0] = rfv_edge_capture{uint32_t(10 * k), uint32_t(2000000 * k - 1000)};
+        core.tick(2000 * k, uint32_t(10 * k), uint32_t(3 * k), e);
+        rx.drain(core);
+    }
+    REQUIRE(rx.status.size() == 1);
+    REQUIRE(rx.health.size() == 1);
+    const proto::Health& h = rx.health[0];
+    CHECK(h.reset_flags == (proto::ResetFlags::iwdg | proto::ResetFlags::pin));
+    CHECK(h.fault_kind == proto::FaultKind::BUS_FAULT);
+    CHECK(h.fault_addr == 0x60000000u);
+    CHECK(h.fault_pc == 0x08001234u);
+    CHECK(h.clock_source == proto::ClockSource::HSI_PLL);
+    CHECK(h.uart_overruns == 3);
+    CHECK(h.missed_ticks == 65535);
+    CHECK(h.dma_errors == 1);
+    CHECK(h.vn_found == 0);
+    CHECK(h.vn_uart_baud == 9600);  // the search has tried every baud by now
+    namespace B = proto::EncoderHealth;
+    CHECK(h.encoders == (B::enc1_moving | B::enc2_moving | B::enc1_edges | B::enc2_edges_missing));
+    // READ_HEALTH answers at once; CLEAR_FAULT_RECORD forgets the record and tells the board once
+    auto command = [&](proto::CommandCode code, uint8_t seq) {
+        proto::Command c;
+        c.code = code;
+        uint8_t f[16];
+        core.feed_radio(f, proto::write_message(c, seq, f, sizeof f));
+    };
+    command(proto::CommandCode::CLEAR_FAULT_RECORD, 1);
+    command(proto::CommandCode::READ_HEALTH, 2);
+    command(proto::CommandCode::SAVE_INS_CONFIG, 3);  // VN-100 not configured: BUSY
+    core.poll(1001000);
+    Rx rx2;
+    rx2.drain(core);
+    REQUIRE(rx2.acks.size() == 3);
+    CHECK(rx2.acks[0].result == proto::AckResult::OK);
+    CHECK(rx2.acks[2].result == proto::AckResult::BUSY);
+    REQUIRE(rx2.health.size() == 1);
+    CHECK(rx2.health[0].fault_kind == proto::FaultKind::NONE);
+    CHECK(rx2.health[0].fault_pc == 0);
+    CHECK(core.take_fault_clear());
+    CHECK(!core.take_fault_clear());
 }

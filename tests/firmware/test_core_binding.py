@@ -66,9 +66,9 @@ def test_bad_configuration_is_refused_with_a_reason():
 
 def test_vn100_boot_configuration_against_an_answering_sensor():
     core = FirmwareCore()
-    vn = Vn100Sim()
-    run_ticks(core, 5, vn=vn)
-    assert vn.commands == ["VNWRG,06,0", "VNWRG,75,1,1,01,0029"]
+    vn = Vn100Sim()  # at the configured 921600 baud, wired on port 1
+    run_ticks(core, 6, vn=vn, packet=lambda now: binary_packet(now * 1000, (0, 0, 0), (0, 0, 0)))
+    assert vn.commands == ["VNRRG,01", "VNWRG,06,0", "VNWRG,75,1,1,01,0029"]
     st = core.state()
     assert st["ins_state"] == 1 and st["ins_config_retries"] == 0
 
@@ -77,7 +77,7 @@ def test_vn100_not_answering_and_rejecting():
     core = FirmwareCore()
     status = frames_named(run_ticks(core, 500), "Status")
     assert status[0].fields["ins_state"] == 2  # NOT_ANSWERING
-    assert status[0].fields["ins_config_retries"] == 3
+    assert status[0].fields["ins_config_retries"] == 0  # no reply at any baud: a search, no retries
     core2 = FirmwareCore()
     run_ticks(core2, 20, vn=Vn100Sim(faults=Vn100Faults(config="reject")))  # $VNERR,09
     assert core2.state()["ins_state"] == 3  # CONFIG_REJECTED

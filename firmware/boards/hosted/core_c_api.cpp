@@ -128,3 +128,17 @@ size_t rfv_board_period(rfv_core* core, rfv_board_period_io* io) {
 }
 
 }  // extern "C"
+
+extern "C" {
+
+static_assert(sizeof(rfv_board_health) == 44, "rfv_board_health layout is part of the ABI");
+
+void rfv_core_set_board_health(rfv_core* core, const rfv_board_health* health) {
+    if (core && health) core->core.set_board_health(*health);
+}
+
+uint32_t rfv_core_ins_uart_baud(const rfv_core* core) { return core ? core->core.ins_uart_baud() : 0u; }
+
+int rfv_core_take_fault_clear(rfv_core* core) { return core && core->core.take_fault_clear() ? 1 : 0; }
+
+}  // extern "C"

@@ -62,7 +62,8 @@ constexpr std::uint16_t kVersion = 1;
 constexpr std::uint32_t kHeaderFixed = 32;
 constexpr std::uint32_t kConfigSize = 96;
 constexpr std::uint8_t kOpFeedIns = 0x01, kOpFeedRadio = 0x02, kOpPoll = 0x03, kOpTick = 0x04,
-                       kOpTakeRadioTx = 0x05, kOpTakeInsTx = 0x06, kOpCpuSample = 0x07, kOpReset = 0x08;
+                       kOpTakeRadioTx = 0x05, kOpTakeInsTx = 0x06, kOpCpuSample = 0x07, kOpReset = 0x08,
+                       kOpBoardHealth = 0x09;
 static_assert(sizeof(rfv_config) == kConfigSize, "tick file carries one rfv_config");
 
 // Run options at the top of PSRAM (16 MiB at 0x60000000), four u32: magic, mode (kMode*),
@@ -251,6 +252,9 @@ public:
                 case kOpReset:
                     account(kClassReset, measure([&] { rfv_core_reset(core_); }));
                     break;
+                case kOpBoardHealth:
+                    board_health();
+                    break;
                 default:
                     fail(kExitBadFile);
             }
@@ -281,6 +285,15 @@ private:
         rfv_core* core = core_;
         account(kClassFeed, op == kOpFeedIns ? measure([&] { rfv_core_feed_ins(core, data, n); })
                                              : measure([&] { rfv_core_feed_radio(core, data, n); }));
+    }
+
+    // BOARD_HEALTH: the 44 bytes of rfv_board_health (little-endian, as in memory); not timed.
+    void board_health() {
+        need(sizeof(rfv_board_health));
+        rfv_board_health h;
+        std::memcpy(&h, p_, sizeof h);
+        p_ += sizeof h;
+        rfv_core_set_board_health(core_, &h);
     }
 
     // POLL: u64 now_us.

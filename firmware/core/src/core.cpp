@@ -31,7 +31,7 @@ void Core::reset() {
     radio_rx_.clear();
     radio_tx_.clear();
     vn_parser_.reset();
-    vn_config_.configure(cfg_.ins_rate_div, cfg_.ins_reply_timeout_ms, cfg_.ins_max_retries);
+    vn_config_.configure(cfg_.ins_rate_div, cfg_.ins_reply_timeout_ms, cfg_.ins_max_retries, cfg_.ins_baud);
     host_parser_.reset();
     xbee_rx_.reset();
     packer_ = proto::XbeePacker(xbee_options(cfg_));
@@ -65,6 +65,9 @@ void Core::reset() {
     radio_rx_overflows_ = 0;
     cpu_busy_ = cpu_period_ = 0;
     cpu_max_e4_ = cpu_load_e4_last_ = cpu_max_e4_last_ = 0;
+    fault_clear_ = false;
+    enc_health_ = 0;
+    have_enc_ref_[0] = have_enc_ref_[1] = false;
 }
 
 size_t Core::feed_ins(const uint8_t* data, size_t len) {
@@ -140,7 +143,7 @@ void Core::handle_frame(const proto::FrameView& f) {
     ack.code = cmd.code;
     ack.cmd_seq = f.seq;
     ack.result = proto::AckResult::OK;
-    bool send_cfg = false;
+    bool send_cfg = false, send_health_now = false;
     switch (cmd.code) {
         case proto::CommandCode::START_STREAM:
         case proto::CommandCode::STOP_STREAM:
@@ -165,6 +168,12 @@ void Core::handle_frame(const proto::FrameView& f) {
                 send_cfg = true;
             }
             break;
+        case proto::CommandCode::SAVE_INS_CONFIG:
+        case proto::CommandCode::INS_RECONFIGURE:
+        case proto::CommandCode::CLEAR_FAULT_RECORD:
+        case proto::CommandCode::READ_HEALTH:
+            ack.result = health_command(cmd, &send_health_now);
+            break;
         default:
             ack.result = proto::AckResult::UNKNOWN_COMMAND;
             break;
@@ -172,6 +181,7 @@ void Core::handle_frame(const proto::FrameView& f) {
     send(ack, false);
     ++acks_sent_;
     if (send_cfg) send_config();
+    if (send_health_now) send_health();
 }
 
 void Core::emit(const uint8_t* frame, size_t len, bool is_telemetry) {
@@ -203,6 +213,7 @@ void Core::send(const Msg& m, bool is_telemetry, bool* saturated) {
     ++seq_;  // advances even if the frame is dropped, so the host counts the loss
     if (n > 0) emit(frame, n, is_telemetry);
 }
+template void Core::send<proto::Health>(const proto::Health&, bool, bool*);  // health.cpp
 
 void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_capture* edges) {
     poll(now_us);
@@ -216,6 +227,7 @@ void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_ca
     bool glitch = false;
     for (int p = 0; p < 2; ++p) {
         enc_[p].update(raw[p]);
+        update_encoder_health(p, raw[p], edges ? &edges[p] : nullptr);
         if (enc_[p].glitch()) {
             glitch = true;
             ++encoder_glitches_;
@@ -245,7 +257,8 @@ void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_ca
     uint8_t flags = 0;
     if (fresh) flags |= proto::TelemetryFlags::ins_fresh;
     if (contact_.contact()) flags |= proto::TelemetryFlags::wheel_contact;
-    if (st == InsState::NotAnswering || st == InsState::ConfigRejected) flags |= proto::TelemetryFlags::ins_fault;
+    if (st == InsState::NotAnswering || st == InsState::ConfigRejected || st == InsState::RateExceedsBaud)
+        flags |= proto::TelemetryFlags::ins_fault;
     if (glitch) flags |= proto::TelemetryFlags::encoder_glitch;
 
     // 5. frames
@@ -260,6 +273,7 @@ void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_ca
     if (++ticks_since_status_ >= ticks_per_status_) {
         ticks_since_status_ = 0;
         send_status(now_us);
+        send_health();
     }
 }
 

@@ -77,18 +77,30 @@ Vn100Parser::Event Vn100Parser::try_line() {
     for (size_t i = 1; i < len_; ++i) {
         const uint8_t c = buf_[i];
         if (c == '\n') {
-            // Expect "$body*XX\r\n".
-            const bool ok = i >= 5 && buf_[i - 1] == '\r' && buf_[i - 4] == '*';
-            if (ok) {
+            // Expect "$body*XX\r\n" (8-bit XOR) or "$body*XXXX\r\n" (CRC-16, register 30).
+            size_t body = 0;
+            bool ok = false;
+            if (i >= 5 && buf_[i - 1] == '\r' && buf_[i - 4] == '*') {
                 const int hi = hex_value(buf_[i - 3]), lo = hex_value(buf_[i - 2]);
-                const size_t body = i - 5;  // bytes between '$' and '*'
-                if (hi >= 0 && lo >= 0 && vn100_xor8(buf_ + 1, body) == uint8_t(hi << 4 | lo)) {
-                    std::memcpy(line_, buf_ + 1, body);
-                    line_[body] = '\0';
-                    line_len_ = body;
-                    drop(i + 1);
-                    return Event::Line;
+                body = i - 5;  // bytes between '$' and '*'
+                ok = hi >= 0 && lo >= 0 && vn100_xor8(buf_ + 1, body) == uint8_t(hi << 4 | lo);
+            } else if (i >= 7 && buf_[i - 1] == '\r' && buf_[i - 6] == '*') {
+                int v = 0;
+                ok = true;
+                for (size_t k = i - 5; k < i - 1; ++k) {
+                    const int d = hex_value(buf_[k]);
+                    ok = ok && d >= 0;
+                    v = v * 16 + (d < 0 ? 0 : d);
                 }
+                body = i - 7;
+                ok = ok && vn100_crc16(buf_ + 1, body) == uint16_t(v);
+            }
+            if (ok) {
+                std::memcpy(line_, buf_ + 1, body);
+                line_[body] = '\0';
+                line_len_ = body;
+                drop(i + 1);
+                return Event::Line;
             }
             ++bad_lines_;
             drop(i + 1);

@@ -57,6 +57,19 @@ class Config(ctypes.Structure):
         return d
 
 
+class BoardHealth(ctypes.Structure):
+    """rfv_board_health of core_c_api.h: the board's part of the Health message."""
+
+    _fields_ = [("reset_flags", ctypes.c_uint8), ("fault_kind", ctypes.c_uint8),
+                ("clock_source", ctypes.c_uint8), ("reserved", ctypes.c_uint8),
+                *[(n, ctypes.c_uint32) for n in (
+                    "fault_cfsr", "fault_hfsr", "fault_addr", "fault_pc", "fault_lr", "uart_overruns",
+                    "ring_overflows", "missed_ticks", "dma_errors", "edge_rate_limited")]]
+
+
+assert ctypes.sizeof(BoardHealth) == 44
+
+
 class EdgeCapture(ctypes.Structure):
     _fields_ = [("count", ctypes.c_uint32), ("time_ns", ctypes.c_uint32)]
 
@@ -150,6 +163,9 @@ def load_library(path: Path | None = None) -> ctypes.CDLL:
                                  ctypes.POINTER(EdgeCapture)]),
         "rfv_core_cpu_sample": (None, [P, ctypes.c_uint32, ctypes.c_uint32]),
         "rfv_core_get_state": (None, [P, ctypes.POINTER(State)]),
+        "rfv_core_set_board_health": (None, [P, ctypes.POINTER(BoardHealth)]),
+        "rfv_core_ins_uart_baud": (ctypes.c_uint32, [P]),
+        "rfv_core_take_fault_clear": (ctypes.c_int, [P]),
     }
     for name, (res, args) in sigs.items():
         fn = getattr(lib, name)
@@ -380,6 +396,19 @@ class FirmwareCore:
 
     def cpu_sample(self, busy_cycles: int, period_cycles: int) -> None:
         self._lib.rfv_core_cpu_sample(self._h, int(busy_cycles), int(period_cycles))
+
+    def set_board_health(self, **fields) -> None:
+        """The board's part of the Health message (BoardHealth field names; others stay 0)."""
+        h = BoardHealth(**fields)
+        self._lib.rfv_core_set_board_health(self._h, ctypes.byref(h))
+
+    def ins_uart_baud(self) -> int:
+        """Baud the board must run the VN-100 UART at now (the boot's baud search)."""
+        return int(self._lib.rfv_core_ins_uart_baud(self._h))
+
+    def take_fault_clear(self) -> bool:
+        """True once after CLEAR_FAULT_RECORD (the board then erases its fault record)."""
+        return bool(self._lib.rfv_core_take_fault_clear(self._h))
 
     def state(self) -> dict:
         st = State()

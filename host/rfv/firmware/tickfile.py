@@ -41,6 +41,7 @@ Records follow at offset H, each an opcode byte and its arguments; one record is
     0x06  rfv_core_take_ins_tx(out, max)            u16 max, u16 got (as above)
     0x07  rfv_core_cpu_sample(busy, period)         u32 busy_cycles, u32 period_cycles
     0x08  rfv_core_reset()                          none
+    0x09  rfv_core_set_board_health(health)         44 bytes: rfv_board_health as in memory
 
 A feed longer than 65535 bytes is written as several records (feeding in pieces is the same
 call sequence for the core's queues). The output of a replay is the concatenation of the
@@ -79,6 +80,8 @@ OP_TAKE_RADIO_TX = 0x05
 OP_TAKE_INS_TX = 0x06
 OP_CPU_SAMPLE = 0x07
 OP_RESET = 0x08
+OP_BOARD_HEALTH = 0x09
+BOARD_HEALTH_SIZE = 44
 
 GOT_UNKNOWN = 0xFFFF
 MAX_CHUNK = 0xFFFF
@@ -137,7 +140,12 @@ class Reset:
     pass
 
 
-Record = Union[FeedIns, FeedRadio, Poll, Tick, TakeRadioTx, TakeInsTx, CpuSample, Reset]
+@dataclass(frozen=True)
+class BoardHealth:
+    data: bytes  # rfv_board_health, 44 bytes
+
+
+Record = Union[FeedIns, FeedRadio, Poll, Tick, TakeRadioTx, TakeInsTx, CpuSample, Reset, BoardHealth]
 
 
 @dataclass
@@ -218,6 +226,11 @@ class TickWriter:
 
     def reset(self) -> None:
         self._body += bytes([OP_RESET])
+
+    def set_board_health(self, data: bytes) -> None:
+        if len(data) != BOARD_HEALTH_SIZE:
+            raise RfvError(f"board health is {BOARD_HEALTH_SIZE} bytes, not {len(data)}")
+        self._body += bytes([OP_BOARD_HEALTH]) + bytes(data)
 
     # -- output ----------------------------------------------------------------------------
     @property
@@ -345,6 +358,10 @@ def _records(body: memoryview, name: str) -> Iterator[Record]:
             yield CpuSample(busy, period)
         elif op == OP_RESET:
             yield Reset()
+        elif op == OP_BOARD_HEALTH:
+            need(BOARD_HEALTH_SIZE)
+            yield BoardHealth(bytes(body[pos : pos + BOARD_HEALTH_SIZE]))
+            pos += BOARD_HEALTH_SIZE
         else:
             raise RfvError(f"{name}: unknown record opcode 0x{op:02x} at offset {pos - 1}")
 
@@ -380,6 +397,8 @@ def _apply_to_writer(w: TickWriter, r: Record) -> None:
         w.cpu_sample(r.busy_cycles, r.period_cycles)
     elif isinstance(r, Reset):
         w.reset()
+    elif isinstance(r, BoardHealth):
+        w.set_board_health(r.data)
     else:  # pragma: no cover - the Record union is closed
         raise TypeError(r)
 
@@ -446,6 +465,15 @@ class RecordingCore:
     def reset(self) -> None:
         self.writer.reset()
         self._core.reset()
+
+    def set_board_health(self, **fields) -> None:
+        import ctypes
+
+        from rfv.firmware.core import BoardHealth as Health
+
+        h = Health(**fields)
+        self.writer.set_board_health(ctypes.string_at(ctypes.addressof(h), BOARD_HEALTH_SIZE))
+        self._core.set_board_health(**fields)
 
     def __getattr__(self, name):
         return getattr(self._core, name)
@@ -546,6 +574,9 @@ def replay_host(tick_file: TickFile | str | Path, cpu_costs=None, library=None,
                     lib.rfv_core_cpu_sample(h, r.busy_cycles, r.period_cycles)
             elif isinstance(r, Reset):
                 lib.rfv_core_reset(h)
+            elif isinstance(r, BoardHealth):
+                bh = fw.BoardHealth.from_buffer_copy(r.data)
+                lib.rfv_core_set_board_health(h, ctypes.byref(bh))
         lib.rfv_core_get_state(h, ctypes.byref(st))
         state = {name: getattr(st, name) for name, _ in fw.State._fields_}
     finally:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "04b0cb4d3c43b8cb2d4b7989313206705496a481d3627445fba5a746817cfe42"
+DEFINITION_SHA256 = "113a3b297530e256676b5551ebedc2a5defb2250beb68f3c3b7cf4bb0889bb23"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -62,6 +62,7 @@ class InsState(enum.IntEnum):
     OK = 1
     NOT_ANSWERING = 2
     CONFIG_REJECTED = 3
+    RATE_EXCEEDS_BAUD = 4
 
 
 class CommandCode(enum.IntEnum):
@@ -71,6 +72,10 @@ class CommandCode(enum.IntEnum):
     STOP_STREAM = 2
     ZERO_ENCODERS = 3
     READ_CONFIG = 4
+    SAVE_INS_CONFIG = 8
+    INS_RECONFIGURE = 9
+    CLEAR_FAULT_RECORD = 10
+    READ_HEALTH = 11
 
 
 class AckResult(enum.IntEnum):
@@ -89,15 +94,53 @@ class XbeeMode(enum.IntEnum):
     API = 1
 
 
+class FaultKind(enum.IntEnum):
+    """Exception that ended the previous run (the fault record kept across the reset)."""
+
+    NONE = 0
+    HARD_FAULT = 1
+    MEM_MANAGE = 2
+    BUS_FAULT = 3
+    USAGE_FAULT = 4
+    NMI = 5
+    WATCHDOG = 6
+
+
+class ClockSource(enum.IntEnum):
+    """Where the 216 MHz system clock comes from."""
+
+    HSE_PLL = 0
+    HSI_PLL = 1
+
+
 ENUMS = {
     "InsState": InsState,
     "CommandCode": CommandCode,
     "AckResult": AckResult,
     "XbeeMode": XbeeMode,
+    "FaultKind": FaultKind,
+    "ClockSource": ClockSource,
 }
 
 # bit tables: name -> bit number
 BITS = {
+    "ResetFlags": {
+        "pin": 0,
+        "power_on": 1,
+        "software": 2,
+        "iwdg": 3,
+        "wwdg": 4,
+        "low_power": 5,
+        "brown_out": 6,
+    },
+    "EncoderHealth": {
+        "enc1_moving": 0,
+        "enc2_moving": 1,
+        "enc1_edges": 2,
+        "enc2_edges": 3,
+        "enc1_edges_missing": 4,
+        "enc2_edges_missing": 5,
+    },
     "TelemetryFlags": {
         "ins_fresh": 0,
         "wheel_contact": 1,
@@ -317,6 +360,143 @@ MESSAGES: dict[str, MessageSpec] = {
         frame_size=38,
         saturation_flag=None,
     ),
+    "Health": MessageSpec(
+        name="Health",
+        id=0x05,
+        direction="board_to_host",
+        doc='With each Status (about once a second) and on READ_HEALTH: why the board reset, what it runs on, whether the VN-100 and the encoders were found, and the hardware counters.',
+        fields=(
+            FieldSpec(
+                name="reset_flags", type="u8", offset=0, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits='ResetFlags',
+                doc='reset cause of this boot (RCC_CSR)',
+            ),
+            FieldSpec(
+                name="fault_kind", type="u8", offset=1, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum='FaultKind', bits=None,
+                doc='exception that ended the previous run (NONE: no record)',
+            ),
+            FieldSpec(
+                name="fault_cfsr", type="u32", offset=2, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='SCB CFSR of the fault record (MMFSR, BFSR, UFSR)',
+            ),
+            FieldSpec(
+                name="fault_hfsr", type="u32", offset=6, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='SCB HFSR of the fault record',
+            ),
+            FieldSpec(
+                name="fault_addr", type="u32", offset=10, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='BFAR or MMFAR of the fault record when valid (CFSR BFARVALID / MMARVALID), else 0',
+            ),
+            FieldSpec(
+                name="fault_pc", type="u32", offset=14, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='stacked PC of the faulting code',
+            ),
+            FieldSpec(
+                name="fault_lr", type="u32", offset=18, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='stacked LR of the faulting code',
+            ),
+            FieldSpec(
+                name="clock_source", type="u8", offset=22, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum='ClockSource', bits=None,
+                doc='system clock source',
+            ),
+            FieldSpec(
+                name="vn_found", type="u8", offset=23, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='1 once the VN-100 answered a register read',
+            ),
+            FieldSpec(
+                name="vn_port", type="u8", offset=24, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='VN-100 serial port whose binary output arrives (1 or 2; 0 not known yet)',
+            ),
+            FieldSpec(
+                name="vn_baud", type="u32", offset=25, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='baud at which the VN-100 was found (0 not found)',
+            ),
+            FieldSpec(
+                name="vn_uart_baud", type="u32", offset=29, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='baud the VN-100 UART runs at now',
+            ),
+            FieldSpec(
+                name="vn_model_a", type="u32", offset=33, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='model register (1), characters 1-4, ASCII, first character in the low byte',
+            ),
+            FieldSpec(
+                name="vn_model_b", type="u32", offset=37, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='model register, characters 5-8',
+            ),
+            FieldSpec(
+                name="vn_model_c", type="u32", offset=41, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='model register, characters 9-12',
+            ),
+            FieldSpec(
+                name="encoders", type="u8", offset=45, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits='EncoderHealth',
+                doc='encoder moving / edge timing per wheel',
+            ),
+            FieldSpec(
+                name="uart_overruns", type="u16", offset=46, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='UART receive overruns (ORE), both UARTs (saturating count)',
+            ),
+            FieldSpec(
+                name="ring_overflows", type="u16", offset=48, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='received bytes lost to a full receive ring or core queue',
+            ),
+            FieldSpec(
+                name="missed_ticks", type="u16", offset=50, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='2 ms timer interrupts that came while the previous tick was still pending',
+            ),
+            FieldSpec(
+                name="dma_errors", type="u16", offset=52, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='radio TX DMA transfer errors (each restarted the transfer)',
+            ),
+            FieldSpec(
+                name="edge_rate_limited", type="u16", offset=54, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc="ticks on which an encoder's edge interrupt was rate-limited (fast wheel)",
+            ),
+        ),
+        payload_size=56,
+        frame_size=62,
+        saturation_flag=None,
+    ),
     "Command": MessageSpec(
         name="Command",
         id=0x10,
@@ -511,6 +691,7 @@ MESSAGES_BY_ID: dict[int, MessageSpec] = {m.id: m for m in MESSAGES.values()}
 
 TELEMETRY_ID = 0x01
 STATUS_ID = 0x02
+HEALTH_ID = 0x05
 COMMAND_ID = 0x10
 ACK_ID = 0x11
 CONFIG_ID = 0x12
@@ -551,6 +732,29 @@ STRUCTS: dict[str, cs.Struct] = {
         "tx_drops" / cs.Int16ul,
         "saturations" / cs.Int16ul,
         "ins_config_retries" / cs.Int16ul,
+    ),
+    "Health": cs.Struct(
+        "reset_flags" / cs.Int8ul,
+        "fault_kind" / cs.Int8ul,
+        "fault_cfsr" / cs.Int32ul,
+        "fault_hfsr" / cs.Int32ul,
+        "fault_addr" / cs.Int32ul,
+        "fault_pc" / cs.Int32ul,
+        "fault_lr" / cs.Int32ul,
+        "clock_source" / cs.Int8ul,
+        "vn_found" / cs.Int8ul,
+        "vn_port" / cs.Int8ul,
+        "vn_baud" / cs.Int32ul,
+        "vn_uart_baud" / cs.Int32ul,
+        "vn_model_a" / cs.Int32ul,
+        "vn_model_b" / cs.Int32ul,
+        "vn_model_c" / cs.Int32ul,
+        "encoders" / cs.Int8ul,
+        "uart_overruns" / cs.Int16ul,
+        "ring_overflows" / cs.Int16ul,
+        "missed_ticks" / cs.Int16ul,
+        "dma_errors" / cs.Int16ul,
+        "edge_rate_limited" / cs.Int16ul,
     ),
     "Command": cs.Struct(
         "code" / cs.Int8ul,

@@ -31,10 +31,28 @@ from rfv.sil.radio import LinkFaults, XbeePair
 from rfv.sil.sensors.encoder import EncoderPlan, QuadratureEncoder
 from rfv.sil.sensors.frames import check_rotation
 from rfv.sil.sensors.timing import BoardClock, BoardTiming
-from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Sim
+from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Setup, Vn100Sim
 from rfv.model.params import Params
+from rfv.protocol.generated import BITS, FaultKind
 
 PERIOD_S = 0.002
+RESET_FLAGS = {name: 1 << bit for name, bit in BITS["ResetFlags"].items()}
+
+
+def fault_record(kind: FaultKind, n: int) -> dict:
+    """A plausible fault record (rfv_board_health fields) for an exception of ``kind`` in tick
+    ``n``: the SCB fault status registers as the handler reads them (ARMv7-M ARM B3.2.15-B3.2.18)
+    and a stacked PC/LR inside the firmware's flash."""
+    pc, lr = 0x08001000 + 4 * (n % 1024), 0x08000F01
+    if kind == FaultKind.BUS_FAULT:  # precise data bus error, BFAR valid
+        return dict(fault_kind=kind, fault_cfsr=0x8200, fault_hfsr=0, fault_addr=0x60000000, fault_pc=pc, fault_lr=lr)
+    if kind == FaultKind.MEM_MANAGE:  # data access violation, MMFAR valid
+        return dict(fault_kind=kind, fault_cfsr=0x82, fault_hfsr=0, fault_addr=0x00000000, fault_pc=pc, fault_lr=lr)
+    if kind == FaultKind.USAGE_FAULT:  # divide by zero
+        return dict(fault_kind=kind, fault_cfsr=0x02000000, fault_hfsr=0, fault_pc=pc, fault_lr=lr)
+    if kind == FaultKind.HARD_FAULT:  # escalated (FORCED)
+        return dict(fault_kind=kind, fault_cfsr=0x0400, fault_hfsr=0x40000000, fault_pc=pc, fault_lr=lr)
+    return dict(fault_kind=kind)
 
 
 @dataclass
@@ -57,7 +75,8 @@ class BoardConfig:
     rf_packet_max: int = 84
     encoder_offsets: tuple[int, int] = (0, 0)
     glitches: list = field(default_factory=list)  # (wheel 1|2, t [s], counts, spike)
-    resets: list = field(default_factory=list)  # board (MCU) reset times [s]
+    resets: list = field(default_factory=list)  # board (MCU) resets: t [s], or (t, FaultKind name)
+    vn_setup: Vn100Setup = field(default_factory=Vn100Setup)  # VN-100 power-on state and wiring
     use_edges: bool = True
     timing: BoardTiming = field(default_factory=BoardTiming)  # the board's time base (sensors/timing.py)
     block: int = 25  # periods integrated ahead at once (1 in real time for the lowest latency)
@@ -97,8 +116,10 @@ class SimBoard:
             from rfv.firmware.tickfile import RecordingCore
             self.core = RecordingCore(self.core_obj, writer)
         self.plant = plant_mod.Plant(p, cfg.s0, cfg.body_inputs, period_s=self.period, substeps=cfg.substeps)
+        vs = cfg.vn_setup
         self.vn = Vn100Sim(noise=cfg.vn_noise, mounting=mount, seed=cfg.seed, faults=cfg.vn_faults,
-                           baud=self.fw_config.ins_baud)
+                           baud=vs.power_on_baud, port=vs.port, checksum=vs.checksum)
+        self.vn.line_baud = self.core.ins_uart_baud()
         cpr = self.fw_config.enc_cpr
         self.enc = [QuadratureEncoder(cpr, self.fw_config.enc1_dir, cfg.encoder_offsets[0]),
                     QuadratureEncoder(cpr, self.fw_config.enc2_dir, cfg.encoder_offsets[1])]
@@ -113,7 +134,10 @@ class SimBoard:
         self._boot_t = 0.0  # board time [s] of the MCU's boot (the core's clock starts there)
         self.clock = BoardClock(cfg.timing, cfg.seed)
         self._host_in = bytearray()
-        self.resets = sorted(cfg.resets)
+        self.resets = sorted((r, None) if isinstance(r, (int, float)) else (float(r[0]), r[1])
+                             for r in cfg.resets)
+        self.fault_record: dict = {}  # the simulated no-init RAM: fault record kept across resets
+        self._set_board_health(RESET_FLAGS["power_on"] | RESET_FLAGS["pin"])
         self.block = max(1, int(cfg.block))
         self._rows: list = []
         self._ahead: list = []  # (t0, t1, blocks, nodes) integrated, not yet given to the VN-100
@@ -150,10 +174,21 @@ class SimBoard:
         """Bytes the host wrote to its serial port (delivered at the next period)."""
         self._host_in += data
 
-    def _reset_board(self, now: float) -> None:
+    def _set_board_health(self, reset_flags: int) -> None:
+        self.core.set_board_health(reset_flags=reset_flags, **self.fault_record)
+
+    def _reset_board(self, now: float, fault: str | None = None) -> None:
         """MCU reset: the core reboots, its clock and the timers' counters restart at 0 (the radio
-        UART's queue is lost); the VN-100 keeps power and its configuration."""
+        UART's queue is lost); the VN-100 keeps power and its configuration. ``fault``: a
+        FaultKind name: the run ended in that exception, whose handler kept a fault record in
+        no-init RAM and reset the MCU (WATCHDOG: no handler ran, the watchdog reset it)."""
         self.core.reset()
+        flags = RESET_FLAGS["pin"]
+        if fault is not None:
+            kind = FaultKind[fault]
+            flags = RESET_FLAGS["iwdg"] if kind == FaultKind.WATCHDOG else RESET_FLAGS["software"]
+            self.fault_record = fault_record(kind, self.n)
+        self._set_board_health(flags)
         self._boot_t = now - self.period  # the MCU clock restarts; its first tick comes one period later
         self.clock = BoardClock(self.cfg.timing, self.cfg.seed + 1 + self.n)
         for k in range(2):
@@ -208,9 +243,9 @@ class SimBoard:
             self._plan_block()
         rows = self._rows.pop(0)
         t1 = rows[-1][0]
-        if self.resets and self.resets[0] <= t1:
-            self.resets.pop(0)
-            self._reset_board(t1)
+        if self.resets and self.resets[0][0] <= t1:
+            _, fault = self.resets.pop(0)
+            self._reset_board(t1, fault)
         core, vn = self.core, self.vn
         boot = self._boot_t
         chunks = vn.deliver(t1)
@@ -249,6 +284,9 @@ class SimBoard:
             core.tick(now_us, c1, c2, edges)
             tx = core.take_ins_tx()
             out = core.take_radio_tx(n_take) if n_take else b""
+        vn.line_baud = core.ins_uart_baud()  # the baud the board's VN-100 UART runs at now
+        if core.take_fault_clear():
+            self.fault_record = {}
         if tx:
             vn.receive(tx, t1)
         self._radio_credit -= len(out)

@@ -11,6 +11,9 @@
 //   4. Eq. 58 (sigma_dot, alpha_dot with gamma), Eq. 61 (yF_dot), Eq. 62 (sigma_dot_odom),
 //      contact flag (ContactDetector).
 //   5. queue one Telemetry frame if streaming; a Status frame every second.
+// Health: with every Status a Health frame (health.cpp): the board's reset cause, fault record,
+// clock source and counters (set_board_health), the VN-100 found (baud, port, model), and per
+// wheel whether the counter moved and whether edge times arrive.
 // Fault handling: a VN-100 that stops answering shows as ins_fault + ins_state NOT_ANSWERING and
 // is reconfigured; encoder glitches are flagged and restart that wheel's rate estimate; a full
 // radio TX queue drops whole frames (tx_drops) and the sequence number still advances so the host
@@ -55,6 +58,14 @@ public:
     void cpu_sample(uint32_t busy_cycles, uint32_t period_cycles);
 
     void get_state(rfv_state* out) const;
+    // Board health (Health message): set by the board layer; see core_c_api.h.
+    void set_board_health(const rfv_board_health& h) { board_health_ = h; }
+    uint32_t ins_uart_baud() const { return vn_config_.uart_baud(); }
+    bool take_fault_clear() {
+        const bool c = fault_clear_;
+        fault_clear_ = false;
+        return c;
+    }
     const Config& config() const { return cfg_; }
 
 private:
@@ -66,6 +77,9 @@ private:
     void send_telemetry(uint64_t now_us);
     void send_status(uint64_t now_us);
     void send_config();
+    void send_health();
+    proto::AckResult health_command(const proto::Command& cmd, bool* send_health_now);
+    void update_encoder_health(int p, uint32_t raw, const rfv_edge_capture* edge);
 
     Config cfg_;
     Mat3 mount_{};
@@ -109,6 +123,15 @@ private:
     uint32_t ins_stale_ = 0, ins_rx_overflows_ = 0, encoder_glitches_ = 0;
     uint32_t host_rx_errors_ = 0, commands_ = 0, tx_drops_ = 0, saturations_ = 0, late_ticks_ = 0;
     uint32_t radio_rx_overflows_ = 0;
+
+    // Health (health.cpp): the board's part, and per wheel whether it moved and edge times came
+    rfv_board_health board_health_{};
+    bool fault_clear_ = false;
+    uint8_t enc_health_ = 0;  // EncoderHealth bits
+    bool have_enc_ref_[2] = {false, false};
+    uint32_t enc_first_[2] = {0, 0};    // counter at the first tick
+    rfv_edge_capture enc_edge_[2] = {};  // last edge pair seen
+    uint32_t enc_at_edge_[2] = {0, 0};  // counter when that pair last changed
 
     // CPU load of the current and the last complete status window
     uint64_t cpu_busy_ = 0, cpu_period_ = 0;

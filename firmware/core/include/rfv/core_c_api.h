@@ -65,7 +65,7 @@ typedef struct rfv_config {
     float wheel_radius;           /* R [m] */
     float half_track;             /* L [m], axle midpoint to wheel centre */
     float mount[9];               /* M = C_SB, row-major: r^B = M r^S (sensor axes to body B) */
-    uint32_t ins_baud;            /* VN-100 UART baud (the VN-100 must already be set to it) */
+    uint32_t ins_baud;            /* VN-100 UART baud (the boot finds the sensor at any baud and sets it) */
     uint32_t radio_baud;          /* XBee UART baud */
     uint16_t ins_rate_div;        /* VN-100 binary output rate divisor of its 800 Hz base (1..) */
     uint8_t xbee_mode;            /* 0 = TRANSPARENT (plain frames), 1 = API (0x10 transmit requests) */
@@ -130,7 +130,8 @@ typedef struct rfv_state {
     uint32_t config_hash;         /* FNV-1a 32 of the configuration (see rfv_config) */
     uint16_t cpu_load_e4;         /* mean busy fraction of the last second x 1e4 (from cpu_sample) */
     uint16_t cpu_load_max_e4;     /* worst single tick of the last second x 1e4 */
-    uint8_t ins_state;            /* InsState: 0 CONFIGURING, 1 OK, 2 NOT_ANSWERING, 3 CONFIG_REJECTED */
+    uint8_t ins_state;            /* InsState: 0 CONFIGURING, 1 OK, 2 NOT_ANSWERING, 3 CONFIG_REJECTED,
+                                     4 RATE_EXCEEDS_BAUD */
     uint8_t streaming;            /* 1 while telemetry is streaming */
     uint8_t flags;                /* TelemetryFlags bits of the last telemetry computation */
     uint8_t ins_config_step;      /* index of the VN-100 register write in progress */
@@ -199,6 +200,38 @@ RFV_API void rfv_core_cpu_sample(rfv_core* core, uint32_t busy_cycles, uint32_t 
 
 /* Snapshot of the state (see rfv_state). */
 RFV_API void rfv_core_get_state(const rfv_core* core, rfv_state* out);
+
+/*
+ * Board health: what only the board layer knows, reported in the Health message (protocol
+ * id 0x05, sent with every Status). The board sets it whenever a value changes (the NUCLEO once
+ * at boot for the reset cause, fault record and clock source, then its counters each tick);
+ * counters are totals since boot, the core saturates them to 16 bits in the message.
+ * 44 bytes, no padding.
+ */
+typedef struct rfv_board_health {
+    uint8_t reset_flags;        /* ResetFlags bits (RCC_CSR of this boot) */
+    uint8_t fault_kind;         /* FaultKind of the fault record kept across the reset (0 none) */
+    uint8_t clock_source;       /* ClockSource: 0 HSE through the PLL, 1 HSI (HSE failed) */
+    uint8_t reserved;           /* 0 */
+    uint32_t fault_cfsr, fault_hfsr, fault_addr, fault_pc, fault_lr; /* the fault record */
+    uint32_t uart_overruns;     /* UART receive overruns, both UARTs */
+    uint32_t ring_overflows;    /* bytes lost to a full receive ring (the core adds its own queues') */
+    uint32_t missed_ticks;      /* timer interrupts while a tick was still pending */
+    uint32_t dma_errors;        /* radio TX DMA transfer errors (restarted) */
+    uint32_t edge_rate_limited; /* ticks with an encoder's edge interrupt rate-limited */
+} rfv_board_health;
+
+/* Sets the board's part of the Health message (copied). */
+RFV_API void rfv_core_set_board_health(rfv_core* core, const rfv_board_health* health);
+
+/* Baud the board must run the VN-100 UART at now: the VN-100 boot searches the sensor at each
+ * of its baud rates and then switches it to config.ins_baud. A board applies a change before it
+ * feeds more bytes; bytes received at the old baud may be garbage and are parsed as such. */
+RFV_API uint32_t rfv_core_ins_uart_baud(const rfv_core* core);
+
+/* Clears the fault record the board passed (CLEAR_FAULT_RECORD): returns 1 once, at the
+ * first call after the command, so the board can erase its no-init copy; else 0. */
+RFV_API int rfv_core_take_fault_clear(rfv_core* core);
 
 #ifdef __cplusplus
 }

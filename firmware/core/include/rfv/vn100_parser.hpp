@@ -7,7 +7,8 @@
 // (CCITT polynomial 0x1021, init 0, no reflection) big-endian, over group..payload, so that the CRC
 // over group..crc is 0. 38 bytes in all.
 // ASCII line: '$' ... '*' XX "\r\n", XX the 8-bit XOR of the bytes between '$' and '*' in
-// uppercase hex.
+// hex, or '$' ... '*' XXXX "\r\n", XXXX their CRC-16 (the same CRC as the binary packets; the
+// VN-100 answers this way when its Communication Protocol Control register 30 asks for it).
 //
 // Resynchronisation: a packet whose CRC fails is counted and the parser restarts at the byte after
 // its 0xFA, so a truncated packet followed by a good one costs one CRC error and the good one is

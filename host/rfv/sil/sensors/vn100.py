@@ -17,7 +17,15 @@ What the firmware sees, byte for byte:
   any other group/field is answered with ``$VNERR,07``. Outputs are produced on the sensor's
   own 800 Hz clock (a seeded random phase against the board's clock) divided by RateDivisor.
 * Power-on state: ASCII async output ``$VNYPR`` (register 6 = 1) at 40 Hz (register 7), binary
-  outputs off. (The factory default is VNYMR; only VNYPR is simulated, which is as good a test
+  outputs off, both serial ports at the power-on baud (115200 from the factory, FACTORY_BAUD, or
+  what VNWNV saved); the board is wired to serial port 1 or 2 (``port``); register 30's serial
+  checksum may be the 16-bit CRC (replies then end in ``*XXXX``). Register 5 without a port
+  argument sets the port the command came in on; the reply leaves at the old baud, then the
+  port switches. Binary output registers go to the ports of their AsyncMode (1, 2, 3 = both); a
+  write whose output does not fit a target port's baud (10 bits a byte) is answered
+  ``$VNERR,0C`` (12, insufficient baud rate). Error codes are sent in hex. While the board's UART
+  runs at another baud (``line_baud``) the sensor understands nothing and the board receives
+  random bytes. (The factory default is VNYMR; only VNYPR is simulated, which is as good a test
   of the firmware skipping ASCII lines. Documented simplification.)
 
 Attitude from the truth (docs/conventions.md, inverse direction): C_NS = M^T C_IB T, yaw/pitch/roll the
@@ -62,6 +70,9 @@ SIMULATED_COMMON_FIELDS = {0: "TimeStartup", 3: "YawPitchRoll", 4: "Quaternion",
 
 ERR_CHECKSUM, ERR_COMMAND, ERR_TOO_FEW, ERR_TOO_MANY = 3, 4, 5, 6
 ERR_PARAMETER, ERR_REGISTER, ERR_UNAUTHORIZED = 7, 8, 9
+ERR_INSUFFICIENT_BAUD = 12  # sent as "VNERR,0C": the sensor writes its error codes in hex
+FACTORY_BAUD = 115200
+CHECKSUM_8BIT, CHECKSUM_CRC16 = 1, 3  # register 30 SerialChecksum
 
 VALID_BAUDS = (9600, 19200, 38400, 57600, 115200, 128000, 230400, 460800, 921600)
 VALID_ADOF = (1, 2, 4, 5, 10, 20, 25, 40, 50, 100, 200)
@@ -81,10 +92,22 @@ def vn_crc(data: bytes) -> int:
     return binascii.crc_hqx(data, 0)
 
 
-def ascii_message(body: str) -> bytes:
-    """``$<body>*XX\\r\\n`` with the 8-bit checksum."""
+def ascii_message(body: str, crc16: bool = False) -> bytes:
+    """``$<body>*XX\\r\\n`` with the 8-bit checksum, or ``*XXXX`` with the CRC-16."""
     b = body.encode("ascii")
+    if crc16:
+        return b"$" + b + b"*%04X\r\n" % vn_crc(b)
     return b"$" + b + b"*%02X\r\n" % nmea_checksum(b)
+
+
+def vnerr(code: int) -> str:
+    """Body of an error reply; the code in hex as the sensor sends it (12 -> "VNERR,0C")."""
+    return "VNERR,%02X" % code
+
+
+def output_fits(packet_bytes: int, rate_divisor: int, baud: int) -> bool:
+    """Binary output of packet_bytes at 800 / rate_divisor Hz fits the baud (10 bits a byte)."""
+    return packet_bytes * 10 * BASE_RATE_HZ <= baud * rate_divisor
 
 
 FIRMWARE_FIELDS = 0x0029  # TimeStartup | YawPitchRoll | AngularRate: the firmware's output (docs/firmware.md)
@@ -142,6 +165,20 @@ class Vn100Faults:
         return any(a <= t < b for a, b in self.crc_error_windows)
 
 
+@dataclass(frozen=True)
+class Vn100Setup:
+    """How the sensor comes up and is wired (see the module doc)."""
+
+    power_on_baud: int = FACTORY_BAUD  # both ports at power-on: a sensor from the factory
+    port: int = 1  # the serial port wired to the board
+    checksum: int = CHECKSUM_8BIT  # register 30 SerialChecksum at power-on
+
+    @staticmethod
+    def configured(baud: int) -> "Vn100Setup":
+        """A sensor already set to ``baud`` and saved (VNWNV) by a previous setup."""
+        return Vn100Setup(power_on_baud=baud)
+
+
 @dataclass
 class _BinaryOutput:
     async_mode: int = 0
@@ -149,8 +186,9 @@ class _BinaryOutput:
     group: int = 0
     fields: int = 0
 
-    def active(self) -> bool:
-        return self.async_mode in (1, 3) and self.rate_divisor > 0 and self.group != 0
+    def active(self, port: int = 1) -> bool:
+        """Output on serial port ``port`` (AsyncMode 1: port 1, 2: port 2, 3: both)."""
+        return self.async_mode in (port, 3) and self.rate_divisor > 0 and self.group != 0
 
     def values(self) -> str:
         return f"{self.async_mode},{self.rate_divisor},{self.group:02X},{self.fields:04X}" if self.group \
@@ -168,13 +206,23 @@ class Vn100Sim:
 
     def __init__(self, noise: Vn100Noise | None = None, mounting=DEFAULT_MOUNTING, seed: int = 0,
                  faults: Vn100Faults | None = None, baud: int = 921600, latency_s: float = 0.2e-3,
-                 phase_s: float | None = None):
+                 phase_s: float | None = None, port: int = 1, checksum: int = CHECKSUM_8BIT):
+        """``baud``: power-on baud of both serial ports (FACTORY_BAUD for a sensor from the
+        factory); ``port``: the serial port (1 or 2) wired to the board; ``checksum``: register
+        30's SerialChecksum at power-on (CHECKSUM_CRC16: replies end in ``*XXXX``)."""
+        if port not in (1, 2):
+            raise ValueError("VN-100 serial port must be 1 or 2")
         self.noise = noise or Vn100Noise()
         self.mounting = check_rotation(mounting)
         self.faults = faults or Vn100Faults()
         self.rng = np.random.default_rng(seed)
         self.latency_s = latency_s
         self.power_on_baud = baud
+        self.port = port
+        self.power_on_checksum = checksum
+        self.line_baud = baud  # the baud the board's UART runs at (set by the board)
+        self._garble = np.random.default_rng([seed, 0x6E])  # bytes seen at a wrong baud
+        self.saved_baud: int | None = None  # register 5 of the wired port written to flash (VNWNV)
         self.phase_s = float(self.rng.uniform(0.0, 1.0 / BASE_RATE_HZ)) if phase_s is None else phase_s
         if self.noise.gyro_bias is None:
             self.gyro_bias = self.rng.normal(0.0, self.noise.gyro_bias_sigma, 3)
@@ -195,11 +243,25 @@ class Vn100Sim:
 
     # ------------------------------------------------------------------ registers
     def _power_on(self) -> None:
-        self.baud = self.power_on_baud
+        baud = self.power_on_baud if self.saved_baud is None else self.saved_baud
+        self.port_baud = {1: baud, 2: baud}
+        self.checksum = self.power_on_checksum
+        self._baud_switch = None  # (time [s], port, baud) of a register 5 write not yet in effect
+        self._new_baud = self._new_checksum = None
         self.ador = 1
         self.adof = 40
         self.async_paused = False
         self.binary = {75: _BinaryOutput(), 76: _BinaryOutput(), 77: _BinaryOutput()}
+
+    @property
+    def baud(self) -> int:
+        """Baud of the wired serial port."""
+        return self.port_baud[self.port]
+
+    @property
+    def line_ok(self) -> bool:
+        """The board's UART runs at the wired port's baud (else both sides see garbage)."""
+        return self.line_baud == self.baud
 
     def reset(self) -> None:
         """Power cycle: registers back to the power-on state, pending output dropped."""
@@ -213,6 +275,8 @@ class Vn100Sim:
             return READ_ONLY[reg]
         if reg == 5:
             return str(self.baud)
+        if reg == 30:
+            return f"0,0,0,0,{self.checksum},0,1"
         if reg == 6:
             return str(self.ador)
         if reg == 7:
@@ -236,11 +300,21 @@ class Vn100Sim:
                         or reg == 7 and v not in VALID_ADOF:
                     return ERR_PARAMETER
                 if reg == 5:
-                    self.baud = v
+                    port = int(args[1]) if len(args) > 1 else self.port  # default: the active port
+                    if port not in (1, 2):
+                        return ERR_PARAMETER
+                    self._new_baud = (port, v)  # takes effect after the reply has been sent
                 elif reg == 6:
                     self.ador = v
                 else:
                     self.adof = v
+                return 0
+            if reg == 30:
+                if len(args) != 7:
+                    return ERR_TOO_FEW if len(args) < 7 else ERR_TOO_MANY
+                if int(args[4]) not in (CHECKSUM_8BIT, CHECKSUM_CRC16):
+                    return ERR_PARAMETER
+                self._new_checksum = int(args[4])
                 return 0
             if reg in self.binary:
                 if len(args) < 3:
@@ -256,7 +330,12 @@ class Vn100Sim:
                 fields = int(args[3], 16) if n_fields else 0
                 if group and (fields == 0 or fields & ~sum(1 << b for b in SIMULATED_COMMON_FIELDS)):
                     return ERR_PARAMETER
-                self.binary[reg] = _BinaryOutput(mode, div, group, fields)
+                out = _BinaryOutput(mode, div, group, fields)
+                size = 4 + sum(COMMON_FIELD_SIZES[b] for b in range(16) if fields & (1 << b)) + 2
+                for port in (1, 2):
+                    if out.active(port) and not output_fits(size, div, self.port_baud[port]):
+                        return ERR_INSUFFICIENT_BAUD
+                self.binary[reg] = out
                 return 0
         except ValueError:
             return ERR_PARAMETER
@@ -264,20 +343,27 @@ class Vn100Sim:
 
     # ------------------------------------------------------------------ commands
     def receive(self, data: bytes, t: float) -> None:
-        """Bytes from the MCU arriving at board time ``t`` [s]."""
+        """Bytes from the MCU arriving at board time ``t`` [s]. At a baud other than the wired
+        port's the sensor sees framing errors only: nothing is understood."""
+        if not self.line_ok:
+            self._rx.clear()
+            return
         self._rx += data
         while True:
             nl = self._rx.find(b"\n")
             if nl < 0:
                 if len(self._rx) > 256:  # the sensor's 256-character input buffer
                     self._rx.clear()
-                    self._reply(t, ascii_message("VNERR,02"), error=True)
+                    self._reply(t, self._msg(vnerr(2)), error=True)
                 return
             line = bytes(self._rx[:nl]).strip()
             del self._rx[: nl + 1]
             start = line.find(b"$")
             if start >= 0:
                 self._command(line[start:], t)
+
+    def _msg(self, body: str) -> bytes:
+        return ascii_message(body, crc16=self.checksum == CHECKSUM_CRC16)
 
     def _reply(self, t: float, msg: bytes, error: bool = False) -> None:
         if self.faults.silent_at(t):
@@ -290,7 +376,7 @@ class Vn100Sim:
         self.commands_received += 1
         star = line.rfind(b"*")
         if star < 0:
-            self._reply(t, ascii_message("VNERR,%02d" % ERR_CHECKSUM), error=True)
+            self._reply(t, self._msg(vnerr(ERR_CHECKSUM)), error=True)
             return
         body, check = line[1:star], line[star + 1:star + 3]
         if check.upper() != b"XX":
@@ -299,7 +385,7 @@ class Vn100Sim:
             except ValueError:
                 ok = False
             if not ok:
-                self._reply(t, ascii_message("VNERR,%02d" % ERR_CHECKSUM), error=True)
+                self._reply(t, self._msg(vnerr(ERR_CHECKSUM)), error=True)
                 return
         self.commands.append(body.decode("ascii", "replace"))
         parts = body.decode("ascii", "replace").split(",")
@@ -308,49 +394,60 @@ class Vn100Sim:
         if is_config and self.faults.config == "ignore":
             return
         if is_config and self.faults.config == "reject":
-            self._reply(t, ascii_message("VNERR,%02d" % ERR_UNAUTHORIZED), error=True)
+            self._reply(t, self._msg(vnerr(ERR_UNAUTHORIZED)), error=True)
             return
         if cmd in ("VNWRG", "VNRRG"):
             if not args:
-                self._reply(t, ascii_message("VNERR,%02d" % ERR_TOO_FEW), error=True)
+                self._reply(t, self._msg(vnerr(ERR_TOO_FEW)), error=True)
                 return
             try:
                 reg = int(args[0])
             except ValueError:
-                self._reply(t, ascii_message("VNERR,%02d" % ERR_REGISTER), error=True)
+                self._reply(t, self._msg(vnerr(ERR_REGISTER)), error=True)
                 return
             if cmd == "VNRRG":
                 values = self._register_values(reg)
                 if values is None:
-                    self._reply(t, ascii_message("VNERR,%02d" % ERR_REGISTER), error=True)
+                    self._reply(t, self._msg(vnerr(ERR_REGISTER)), error=True)
                 elif len(args) > 1:
-                    self._reply(t, ascii_message("VNERR,%02d" % ERR_TOO_MANY), error=True)
+                    self._reply(t, self._msg(vnerr(ERR_TOO_MANY)), error=True)
                 else:
-                    self._reply(t, ascii_message(f"VNRRG,{reg:02d},{values}"))
+                    self._reply(t, self._msg(f"VNRRG,{reg:02d},{values}"))
                 return
+            self._new_baud = self._new_checksum = None
             err = self._write_register(reg, args[1:])
             if err:
-                self._reply(t, ascii_message("VNERR,%02d" % err), error=True)
+                self._reply(t, self._msg(vnerr(err)), error=True)
             else:
-                self._reply(t, ascii_message(body.decode("ascii")))
+                self._reply(t, self._msg(body.decode("ascii")))
+                if self._new_checksum is not None:
+                    self.checksum = self._new_checksum
+                if self._new_baud is not None:
+                    # the reply leaves at the old baud; the port switches after it
+                    port, v = self._new_baud
+                    self._baud_switch = (t + self.latency_s + 64 * 10.0 / self.port_baud[port], port, v)
                 if reg in (6, 7) or reg in self.binary:
                     self._config_changed(t + self.latency_s)
             return
         if cmd == "VNASY":
             if len(args) != 1 or args[0] not in ("0", "1"):
-                self._reply(t, ascii_message("VNERR,%02d" % ERR_PARAMETER), error=True)
+                self._reply(t, self._msg(vnerr(ERR_PARAMETER)), error=True)
                 return
             self.async_paused = args[0] == "0"
-            self._reply(t, ascii_message(body.decode("ascii")))
+            self._reply(t, self._msg(body.decode("ascii")))
             self._config_changed(t + self.latency_s)
             return
         if cmd in ("VNWNV", "VNRFS", "VNRST"):
-            self._reply(t, ascii_message(cmd))
+            self._reply(t, self._msg(cmd))
+            if cmd == "VNWNV":
+                self.saved_baud = self.baud
+            elif cmd == "VNRFS":
+                self.saved_baud = None
             if cmd != "VNWNV":
                 self._power_on()
                 self._config_changed(t + self.latency_s)
             return
-        self._reply(t, ascii_message("VNERR,%02d" % ERR_COMMAND), error=True)
+        self._reply(t, self._msg(vnerr(ERR_COMMAND)), error=True)
 
     # ------------------------------------------------------------------ output
     def _base_indices(self, t0: float, t1: float) -> np.ndarray:
@@ -378,7 +475,7 @@ class Vn100Sim:
         silent = self.faults.silent_windows
         for reg in (75, 76, 77):
             b = self.binary[reg]
-            if not b.active():
+            if not b.active(self.port):
                 continue
             ks = k[k % b.rate_divisor == 0]
             if silent:
@@ -419,10 +516,20 @@ class Vn100Sim:
             i += 1
         if i:
             del ready[:i]
+        if self._baud_switch is not None and self._baud_switch[0] <= t_end:
+            _, port, v = self._baud_switch
+            self.port_baud[port] = v
+            self._baud_switch = None
         if not self._on_wire or self._on_wire[0][0] >= t_end:
             return []
         sent = [c for c in self._on_wire if c[0] < t_end]
         self._on_wire = self._on_wire[len(sent):]
+        if not self.line_ok:
+            # the board's UART samples at another baud: framing errors and random bytes, about
+            # as many as its bit clock fits into the transmission
+            g = self._garble
+            sent = [(tc, g.integers(0, 256, max(1, round(len(b) * self.line_baud / self.baud)),
+                                    dtype=np.uint8).tobytes()) for tc, b in sent]
         return sent
 
     def step(self, t0: float, t1: float, truth) -> list[tuple[float, bytes]]:
@@ -496,7 +603,7 @@ class Vn100Sim:
         ypr, _, _ = self.measure(times, truth)
         out = []
         for t, (y, p, r) in zip(times, ypr / DEG):
-            msg = ascii_message(f"VNYPR,{y:+08.3f},{p:+08.3f},{r:+08.3f}")
+            msg = self._msg(f"VNYPR,{y:+08.3f},{p:+08.3f},{r:+08.3f}")
             out.append((t + self.latency_s, msg, t))
         return out
 
