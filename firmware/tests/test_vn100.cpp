@@ -138,8 +138,8 @@ TEST_CASE("factory VN-100 at 115200: found by the baud search, switched to ins_b
     Vn100Configurator c;
     c.configure(1, 50, 3, 921600);
     CHECK(poll_cmd(c, 0) == "$VNRRG,01*72\r\n");  // at 921600: nothing comes back
-    CHECK(poll_cmd(c, 49000).empty());
-    CHECK(poll_cmd(c, 50000) == "$VNRRG,01*72\r\n");
+    CHECK(poll_cmd(c, 5867).empty());  // 5 ms + 2 x 400 bits at 921600 baud = 5868 us
+    CHECK(poll_cmd(c, 5868) == "$VNRRG,01*72\r\n");
     CHECK(c.uart_baud() == 115200);  // the next baud of the search
     c.on_line("VNRRG,01,VN-100T-CR", 19, 51000);
     CHECK(c.found_baud() == 115200);
@@ -216,15 +216,21 @@ TEST_CASE("no reply at any baud: NOT_ANSWERING, then the search again every seco
     c.configure(1, 50, 3, 921600);
     uint64_t t = 0;
     int probes = 0;
-    for (; t < 600000; t += 1000) probes += poll_cmd(c, t) == "$VNRRG,01*72\r\n";
+    uint64_t gave_up = 0;
+    for (; t < 600000; t += 1000) {
+        probes += poll_cmd(c, t) == "$VNRRG,01*72\r\n";
+        if (!gave_up && c.state() == InsState::NotAnswering) gave_up = t;
+    }
     CHECK(probes == 9);  // 921600, then the eight other bauds
+    // 5 ms + 800 bits at each baud (9600: capped at the 50 ms reply time-out), on a 1 ms grid
+    CHECK(gave_up == 188000);
     CHECK(c.state() == InsState::NotAnswering);
-    CHECK(poll_cmd(c, 1449000).empty());
+    CHECK(poll_cmd(c, gave_up + 999000).empty());
     CHECK(c.uart_baud() == 9600);  // the last baud tried
-    CHECK(poll_cmd(c, 1450000) == "$VNRRG,01*72\r\n");  // a second after giving up
+    CHECK(poll_cmd(c, gave_up + 1000000) == "$VNRRG,01*72\r\n");  // a second after giving up
     CHECK(c.uart_baud() == 921600);
-    c.on_line("VNRRG,01,VN-100T-CR", 19, 1451000);
-    CHECK(poll_cmd(c, 1451000) == "$VNWRG,06,0*6C\r\n");
+    c.on_line("VNRRG,01,VN-100T-CR", 19, gave_up + 1001000);
+    CHECK(poll_cmd(c, gave_up + 1001000) == "$VNWRG,06,0*6C\r\n");
     CHECK(c.found_baud() == 921600);
 }
 

@@ -68,6 +68,15 @@ def _named(frames, name):
     return [f for f in frames if f.name == name]
 
 
+def test_factory_vn100_at_first_contact_is_found_within_30_ms():
+    """A factory VN-100 (115200 baud, port 1) is found and streaming quickly: the baud search
+    waits a reply's time at each baud, not the 50 ms write time-out."""
+    b, frames = _kick(0.3, seed=7, vn_setup=Vn100Setup())
+    tel = _named(frames, "Telemetry")
+    first_fresh = next(f.fields["t_board"] for f in tel if f.fields["flags"] & 1)
+    assert first_fresh < 0.03, first_fresh
+
+
 def test_factory_vn100_on_port_2_with_crc16_replies_is_found_and_configured():
     """VN-100 defect: the firmware never wrote register 5 (a factory sensor at 115200 was never
     heard at 921600), accepted only *hh replies (a sensor set to CRC-16 replies was deaf to it)
@@ -94,8 +103,9 @@ def test_save_ins_config_writes_the_sensor_flash_only_when_asked():
     from rfv.protocol.generated import CommandCode
 
     sc = scenarios.get("yaw-kick")
-    b = SimBoard(sc.board_config(seed=4))
+    b = SimBoard(sc.board_config(seed=4, vn_setup=Vn100Setup()))  # from the factory: 115200
     b.run(0.5)
+    assert b.vn.baud == 921600  # switched by the boot
     assert b.vn.saved_baud is None
     b.host_write(encode_frame("Command", 1, code=int(CommandCode.SAVE_INS_CONFIG), arg=0))
     out = b.run(0.1)
@@ -108,13 +118,13 @@ def test_a_rate_that_does_not_fit_the_baud_is_refused_with_its_state():
     """800 Hz binary output (38-byte packets: 304 kbit/s) over a 115200-baud link: the firmware
     says RATE_EXCEEDS_BAUD in Status and ins_fault in telemetry instead of retrying a write
     the sensor answers with VNERR 0C."""
-    b, frames = _kick(1.2, seed=5, firmware={"ins_baud": 115200})
+    b, frames = _kick(1.2, seed=5, firmware={"ins_baud": 115200}, vn_setup=Vn100Setup())
     status = _named(frames, "Status")
     assert status and status[-1].fields["ins_state"] == 4  # RATE_EXCEEDS_BAUD
     assert _named(frames, "Telemetry")[-1].fields["flags"] & 0x08  # ins_fault
     assert "VNWRG,75" not in " ".join(b.vn.commands)  # never asked the sensor for it
     # a rate that fits at 115200 (divisor 3: 267 Hz) is configured
-    b2, frames2 = _kick(1.2, seed=5, firmware={"ins_baud": 115200, "ins_rate_div": 3})
+    b2, frames2 = _kick(1.2, seed=5, firmware={"ins_baud": 115200, "ins_rate_div": 3}, vn_setup=Vn100Setup())
     assert b2.state()["ins_state"] == 1
 
 

@@ -16,12 +16,12 @@ def test_outputs_exist(elf):
         p = elf.with_suffix(ext)
         assert p.exists() and p.stat().st_size > 0, p
     assert (ARM_BUILD / "size.txt").read_text().count(".text") == 1
-    # the raw image starts with the vector table: initial SP at the top of the 512 KB RAM and a
+    # the raw image starts with the vector table: initial SP at the top of the 128 KB DTCM and a
     # Thumb reset vector inside the flash
     raw = elf.with_suffix(".bin").read_bytes()
     sp = int.from_bytes(raw[0:4], "little")
     reset = int.from_bytes(raw[4:8], "little")
-    assert sp == 0x20080000
+    assert sp == 0x20020000
     assert 0x08000000 <= reset < 0x08000000 + len(raw) and reset & 1
     hexfile = elf.with_suffix(".hex").read_text().splitlines()
     assert hexfile[0].startswith(":02000004") and hexfile[-1] == ":00000001FF"

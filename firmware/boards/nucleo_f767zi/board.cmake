@@ -9,6 +9,8 @@ add_executable(${FW}.elf
   ${RFV_CORE_SOURCES}
   ${BOARD_DIR}/startup.cpp
   ${BOARD_DIR}/clock.cpp
+  ${BOARD_DIR}/edge_timing.cpp
+  ${BOARD_DIR}/fault_record.cpp
   ${BOARD_DIR}/main.cpp)
 target_include_directories(${FW}.elf PRIVATE core/include ${RFV_PROTOCOL_DIR} ${BOARD_DIR})
 target_compile_options(${FW}.elf PRIVATE ${RFV_WARNINGS}

@@ -1,11 +1,17 @@
 // NUCLEO-F767ZI board layer: peripherals (pins.hpp), interrupt handlers, and the main loop that
 // moves bytes and counter values between the hardware and the portable core (rfv::Core).
-// The core is one static object (no heap). Time is the DWT cycle counter extended to 64 bits.
+// The core is one static object (no heap). One time base: the DWT cycle counter extended to 64
+// bits; the core's tick time (us), the edge stamps (ns) and the CPU load all come from it.
+// Boot order: watchdog first (a hang anywhere after it resets the board), then the clock (HSE
+// with a time-out, else the HSI), then the peripherals; the reset cause and the fault record of
+// the previous run (fault_record.cpp) go into the Health message with the board's counters.
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 
 #include "clock.hpp"
+#include "edge_timing.hpp"
+#include "fault_record.hpp"
 #include "pins.hpp"
 #include "regs.hpp"
 #include "rfv/config.hpp"
@@ -46,8 +52,13 @@ RxRing<256> g_radio_rx;
 
 volatile bool g_tick_pending = false;
 volatile uint32_t g_missed_ticks = 0;
-alignas(4) uint8_t g_dma_buf[512];
+// DMA source buffer in DTCM (section .dma, kept there by the linker script's ASSERT): the
+// D-cache does not cover DTCM, so the DMA reads what the CPU wrote without cache maintenance.
+__attribute__((section(".dma"))) alignas(4) uint8_t g_dma_buf[512];
 volatile bool g_dma_busy = false;
+volatile uint32_t g_dma_len = 0;
+volatile uint32_t g_dma_errors = 0;
+volatile uint32_t g_uart_overruns = 0;
 
 rfv::Core g_core(rfv::default_config());
 
@@ -60,7 +71,6 @@ uint64_t cycles64() {  // called at least once per 19.8 s (every main-loop pass)
     g_cyc_last = c;
     return g_cyc_hi | c;
 }
-uint64_t cyc_to_us(uint64_t c) { return c / (board::kSysClkHz / 1000000u); }
 uint64_t cyc_to_ns(uint64_t c) { return c * 125u / 27u; }  // 1e9 / 216e6 = 125 / 27
 
 // ------------------------------------------------------------------------------------- GPIO
@@ -81,35 +91,28 @@ void pin_out(const board::Pin& p) {
 void pin_write(const board::Pin& p, bool on) { gpio(p.port)->BSRR = on ? (1u << p.num) : (1u << (p.num + 16)); }
 
 // ------------------------------------------------------------------------------- peripherals
+void pin_no_pull(const board::Pin& p) {
+    Gpio* g = gpio(p.port);
+    g->PUPDR = g->PUPDR & ~(3u << (2 * p.num));  // 00: no pull-up, no pull-down
+}
+
 void encoder_init(Tim* enc) {
     enc->CR1 = 0;
     enc->ARR = 0xFFFFFFFFu;
     enc->SMCR = 3u;                          // SMS = 011: encoder mode 3, x4
-    enc->CCMR1 = 1u | (3u << 4) | (1u << 8) | (3u << 12);  // CC1S = CC2S = 01 (TI1, TI2), filter N = 8
-    enc->CCER = 0;                           // CC1P = CC2P = 0: non-inverted
+    // CC1S = CC2S = 01 (TI1, TI2); input filter IC1F = IC2F = 0010: fSAMPLING = fCK_INT, N = 4
+    // (37 ns at 108 MHz): short enough that CNT has counted an edge when its EXTI handler reads
+    // it (edge_timing.cpp), long enough to drop single-sample glitches.
+    enc->CCMR1 = 1u | (2u << 4) | (1u << 8) | (2u << 12);
+    // CC1P = CC2P = 0: not inverted. The counting direction is a run-time setting of the core
+    // (rfv_config enc1_dir / enc2_dir), not a polarity here.
+    enc->CCER = 0;
     enc->CNT = 0;
     enc->CR1 = 1u;                           // CEN
 }
 
-// Capture timer of one wheel: free running at 13.5 MHz; TI1 = CH1 xor CH2 (A xor B), CC1
-// captures the counter at both edges of TI1, i.e. at every count change of the encoder.
-void capture_init(Tim* cap) {
-    cap->CR1 = 0;
-    cap->PSC = board::kCapturePrescaler - 1u;
-    cap->ARR = 0xFFFFu;
-    cap->CR2 = 1u << 7;                      // TI1S: CH1, CH2, CH3 xor-ed onto TI1
-    // CC1S = 01 (IC1 on TI1); the same input filter as the encoder timer (fCK_INT, N = 8), so the
-    // capture and the encoder's count change land in the same timer clock (both timers run on
-    // the 108 MHz APB1 timer clock and sample the same pins).
-    cap->CCMR1 = 1u | (3u << 4);
-    cap->CCER = 1u | (1u << 1) | (1u << 3);  // CC1E, CC1P = CC1NP = 1: both edges
-    cap->EGR = 1u;                           // UG: load PSC
-    cap->SR = 0;
-    cap->CR1 = 1u;
-}
-
 void usart_init(Usart* u, uint32_t pclk, uint32_t baud, bool dma_tx) {
-    u->CR1 = 0;
+    u->CR1 = 0;  // UE = 0: BRR is writable (RM0410 USART_BRR)
     u->BRR = (pclk + baud / 2) / baud;       // oversampling by 16
     u->CR3 = dma_tx ? (1u << 7) : 0u;        // DMAT
     u->CR1 = (1u << 5) | (1u << 3) | (1u << 2) | 1u;  // RXNEIE, TE, RE, UE
@@ -125,8 +128,11 @@ void dma_start(size_t n) {
     s.M0AR = reinterpret_cast<uint32_t>(g_dma_buf);
     s.NDTR = uint32_t(n);
     s.FCR = 0;
+    g_dma_len = uint32_t(n);
     g_dma_busy = true;
-    s.CR = (board::kRadioTxDmaChannel << 25) | (1u << 10) | (1u << 6) | (1u << 4) | 1u;  // CHSEL, MINC, M2P, TCIE, EN
+    // CHSEL, MINC, M2P, TCIE, TEIE and DMEIE (RM0410 DMA_SxCR: a transfer or direct-mode error
+    // disables the stream; the interrupt restarts it instead of leaving the radio silent), EN
+    s.CR = (board::kRadioTxDmaChannel << 25) | (1u << 10) | (1u << 6) | (1u << 4) | (1u << 2) | (1u << 1) | 1u;
 }
 
 void timebase_init(uint32_t period_us) {
@@ -139,6 +145,9 @@ void timebase_init(uint32_t period_us) {
 }
 
 void iwdg_init() {
+    // Frozen while the core is halted by a debugger (RM0410 DBGMCU_APB1_FZ.DBG_IWDG_STOP, Debug
+    // support chapter), so a breakpoint does not reset the board.
+    *reinterpret_cast<volatile uint32_t*>(0xE0042008u) |= 1u << 12;
     // RM0410 sequence: start (also starts the LSI), unlock, prescaler and reload, wait for the
     // update, refresh. LSI 17..47 kHz (32 typical): timeout 69..190 ms (~100 ms typical).
     IWDG->KR = 0xCCCCu;                      // start
@@ -157,21 +166,17 @@ void dwt_init() {
     DWT->CTRL |= 1u;                         // CYCCNTENA
 }
 
-// Capture pair of one wheel, updated when the capture flag says a new edge came: (CNT right after
-// the captured edge, board time of the edge). CCR1 is read again after CNT: if it changed, an edge
-// came in between and the pair is read again.
-void read_edge(Tim* enc, Tim* cap, rfv_edge_capture& e, uint64_t now_ns) {
-    if (!(cap->SR & 2u)) return;             // CC1IF: no new edge since the last read
-    uint32_t t, c, cnt;
-    do {
-        t = cap->CCR1;                       // reading CCR1 clears CC1IF
-        c = enc->CNT;
-        cnt = cap->CNT;
-    } while (t != cap->CCR1);
-    const uint64_t age_ticks = (cnt - t) & 0xFFFFu;
-    const uint64_t age_ns = age_ticks * 1000000000ull / board::kCaptureHz;
-    e.count = c;
-    e.time_ns = uint32_t(now_ns - age_ns);
+// NVIC priority of the board's interrupts below the edge-timing EXTI lines (priority 0): the
+// STM32F7 implements the upper 4 bits of each 8-bit priority field (ARMv7-M ARM B3.4.9).
+void nvic_priority(int irq, uint8_t prio) { reinterpret_cast<volatile uint8_t*>(0xE000E400u)[irq] = prio; }
+
+// VN-100 UART TX: the boot's register commands, one byte whenever TXE is set (never waits: at
+// 9600 baud a command is 30 ms, far more than a tick).
+uint8_t g_ins_tx[64];
+size_t g_ins_tx_len = 0, g_ins_tx_pos = 0;
+
+void ins_tx_pump() {
+    while (g_ins_tx_pos < g_ins_tx_len && (USART6->ISR & (1u << 7))) USART6->TDR = g_ins_tx[g_ins_tx_pos++];
 }
 
 }  // namespace
@@ -179,17 +184,31 @@ void read_edge(Tim* enc, Tim* cap, rfv_edge_capture& e, uint64_t now_ns) {
 extern "C" void USART6_IRQHandler() {
     const uint32_t isr = USART6->ISR;
     if (isr & (1u << 5)) g_ins_rx.push_isr(uint8_t(USART6->RDR));
-    if (isr & (1u << 3)) USART6->ICR = 1u << 3;  // ORECF
+    if (isr & (1u << 3)) {                   // ORE: a byte lost before RDR was read
+        USART6->ICR = 1u << 3;               // ORECF
+        ++g_uart_overruns;
+    }
+    if (isr & ((1u << 1) | (1u << 2))) USART6->ICR = (1u << 1) | (1u << 2);  // FE, NE (wrong baud)
 }
 
 extern "C" void USART2_IRQHandler() {
     const uint32_t isr = USART2->ISR;
     if (isr & (1u << 5)) g_radio_rx.push_isr(uint8_t(USART2->RDR));
-    if (isr & (1u << 3)) USART2->ICR = 1u << 3;
+    if (isr & (1u << 3)) {
+        USART2->ICR = 1u << 3;
+        ++g_uart_overruns;
+    }
 }
 
 extern "C" void DMA1_Stream6_IRQHandler() {
-    if (DMA1->HISR & (1u << 21)) {           // TCIF6
+    const uint32_t hisr = DMA1->HISR;
+    if (hisr & ((1u << 19) | (1u << 18))) {  // TEIF6, DMEIF6: the stream disabled itself
+        DMA1->HIFCR = (1u << 19) | (1u << 18);
+        ++g_dma_errors;
+        dma_start(g_dma_len);                // the same bytes again (the buffer is unchanged)
+        return;
+    }
+    if (hisr & (1u << 21)) {                 // TCIF6
         DMA1->HIFCR = 1u << 21;
         g_dma_busy = false;
     }
@@ -203,16 +222,19 @@ extern "C" void TIM6_DAC_IRQHandler() {
 }
 
 int main() {
-    board::clock_init();
+    iwdg_init();                             // first: a hang in the clock set-up resets the board
+    rfv_board_health health{};
+    board::read_reset_cause(health);
+    health.clock_source = board::clock_init() ? 0 : 1;  // 1: HSE failed, HSI PLL
+    IWDG->KR = 0xAAAAu;
     RCC->AHB1ENR |= AHB1_GPIOA | AHB1_GPIOB | AHB1_GPIOC | AHB1_GPIOD | AHB1_GPIOH | AHB1_DMA1;
-    RCC->APB1ENR |= APB1_TIM2 | APB1_TIM3 | APB1_TIM4 | APB1_TIM5 | APB1_TIM6 | APB1_USART2;
+    RCC->APB1ENR |= APB1_TIM2 | APB1_TIM5 | APB1_TIM6 | APB1_USART2;
     RCC->APB2ENR |= APB2_USART6;
     (void)RCC->APB2ENR;
 
-    for (const board::Pin& p : {board::kEnc1A, board::kEnc1B, board::kEnc2A, board::kEnc2B, board::kCap1A,
-                                board::kCap1B, board::kCap2A, board::kCap2B}) {
+    for (const board::Pin& p : {board::kEnc1A, board::kEnc1B, board::kEnc2A, board::kEnc2B}) {
         pin_af(p);
-        pin_pullup(p);
+        pin_no_pull(p);
     }
     for (const board::Pin& p : {board::kInsTx, board::kInsRx, board::kRadioTx, board::kRadioRx}) pin_af(p);
     pin_pullup(board::kInsRx);
@@ -224,16 +246,16 @@ int main() {
     dwt_init();
     encoder_init(TIM2);
     encoder_init(TIM5);
-    capture_init(TIM3);
-    capture_init(TIM4);
-    usart_init(USART6, board::kApb2Hz, cfg.ins_baud, false);
+    uint32_t ins_baud = g_core.ins_uart_baud();
+    usart_init(USART6, board::kApb2Hz, ins_baud, false);
     usart_init(USART2, board::kApb1Hz, cfg.radio_baud, true);
     timebase_init(cfg.period_us);
-    nvic_enable(board::kIrqUsart6);
-    nvic_enable(board::kIrqUsart2);
-    nvic_enable(board::kIrqDma1Stream6);
-    nvic_enable(board::kIrqTim6Dac);
-    iwdg_init();
+    for (int irq : {board::kIrqUsart6, board::kIrqUsart2, board::kIrqDma1Stream6, board::kIrqTim6Dac}) {
+        nvic_priority(irq, 0x10);
+        nvic_enable(irq);
+    }
+    board::edge_timing_init();
+    g_core.set_board_health(health);
 
     rfv_edge_capture edges[2] = {{0, 0}, {0, 0}};
     const uint32_t period_cycles = board::kSysClkHz / 1000000u * cfg.period_us;
@@ -244,38 +266,45 @@ int main() {
         while ((n = g_ins_rx.pop(buf, sizeof buf)) > 0) g_core.feed_ins(buf, n);
         while ((n = g_radio_rx.pop(buf, sizeof buf)) > 0) g_core.feed_radio(buf, n);
         const uint64_t now_cyc = cycles64();
+        const uint64_t now_us = cyc_to_ns(now_cyc) / 1000u;  // the same clock as the edge stamps
         if (g_tick_pending) {
             g_tick_pending = false;
-            const uint64_t now_ns = cyc_to_ns(now_cyc);
             const uint32_t c1 = TIM2->CNT, c2 = TIM5->CNT;
-            read_edge(TIM2, TIM3, edges[0], now_ns);
-            read_edge(TIM5, TIM4, edges[1], now_ns);
-            g_core.tick(cyc_to_us(now_cyc), c1, c2, edges);
+            health.edge_rate_limited += board::edge_timing_read(now_cyc, edges);
+            g_core.tick(now_us, c1, c2, edges);
             const uint32_t busy = uint32_t(cycles64() - now_cyc);
             g_core.cpu_sample(busy, period_cycles);
             IWDG->KR = 0xAAAAu;              // refresh only while ticks run
+            health.uart_overruns = g_uart_overruns;
+            health.ring_overflows = g_ins_rx.overflows + g_radio_rx.overflows;
+            health.missed_ticks = g_missed_ticks;
+            health.dma_errors = g_dma_errors;
+            if (g_core.take_fault_clear()) board::clear_fault_record(health);
+            g_core.set_board_health(health);
             rfv_state st;
             g_core.get_state(&st);
             const bool fault = (st.flags & rfv::proto::TelemetryFlags::ins_fault) != 0;
-            pin_write(board::kLedFault, fault);
+            pin_write(board::kLedFault, fault || health.clock_source != 0);
             if (++led_ticks >= (fault ? 50u : 250u)) {
                 led_ticks = 0;
                 gpio(board::kLedStatus.port)->ODR ^= 1u << board::kLedStatus.num;
             }
         } else {
-            g_core.poll(cyc_to_us(now_cyc));
+            g_core.poll(now_us);
         }
         if (!g_dma_busy) {
             n = g_core.take_radio_tx(g_dma_buf, sizeof g_dma_buf);
             if (n > 0) dma_start(n);
         }
-        // VN-100 commands: a few short lines at boot, written by polling.
-        while ((n = g_core.take_ins_tx(buf, sizeof buf)) > 0) {
-            for (size_t i = 0; i < n; ++i) {
-                while (!(USART6->ISR & (1u << 7))) {  // TXE
-                }
-                USART6->TDR = buf[i];
-            }
+        // VN-100: the UART follows the boot's baud search once the last command has left
+        if (g_core.ins_uart_baud() != ins_baud && g_ins_tx_pos == g_ins_tx_len && (USART6->ISR & (1u << 6))) {
+            ins_baud = g_core.ins_uart_baud();
+            usart_init(USART6, board::kApb2Hz, ins_baud, false);
         }
+        if (g_ins_tx_pos == g_ins_tx_len) {
+            g_ins_tx_len = g_core.take_ins_tx(g_ins_tx, sizeof g_ins_tx);
+            g_ins_tx_pos = 0;
+        }
+        ins_tx_pump();
     }
 }

@@ -50,6 +50,14 @@ int vnerr_code(const char* body, size_t len) {
 constexpr int kErrInsufficientBaud = 0x0C;
 }  // namespace
 
+uint32_t Vn100Configurator::probe_timeout_us() const {
+    // the sensor answers a read within about a millisecond; the reply itself (up to kProbeReply
+    // characters) takes 10 bits a character at the baud being tried: twice that plus 5 ms, and
+    // never more than the configured reply time-out
+    const uint32_t t = 5000u + uint32_t(2ull * kProbeReply * 10u * 1000000u / uart_baud_);
+    return t < timeout_us_ ? t : timeout_us_;
+}
+
 bool Vn100Configurator::rate_fits(uint16_t rate_div, uint32_t baud) {
     if (rate_div == 0) return false;
     // bits per second of the output: kPacketBytes * 10 bits at 800 / rate_div Hz
@@ -213,7 +221,8 @@ size_t Vn100Configurator::poll(uint64_t now_us, char* out, size_t cap) {
             return 0;
         }
     }
-    if (waiting_ && now_us - sent_us_ >= timeout_us_) fail_attempt(now_us, false);
+    if (waiting_ && now_us - sent_us_ >= (step_ == Step::Probe ? probe_timeout_us() : timeout_us_))
+        fail_attempt(now_us, false);
     if (send_now_ && !idle_) {
         send_now_ = false;
         waiting_ = true;

@@ -5,6 +5,7 @@
   rfv firmware build --host   the host library build/host/librfv_core.so and the unit tests
   rfv firmware size           flash/RAM against the budgets and the worst-case stack
   rfv firmware flash          writes the .bin with st-flash, openocd or PlatformIO (first found)
+                              and verifies it (st-flash: read back and compared; openocd: verify)
 """
 
 from __future__ import annotations
@@ -83,6 +84,43 @@ def _pio_upload_available() -> bool:
     return shutil.which("pio") is not None and (Path.home() / ".platformio" / "platforms" / "ststm32").is_dir()
 
 
+# Debian package of each flashing tool (scripts/setup.sh does not install them: a user with a
+# board chooses; docs/bringup.md).
+TOOL_PACKAGES = {"st-flash": "stlink-tools", "openocd": "openocd", "pio": "PlatformIO (pip install platformio)"}
+FLASH_BASE = 0x08000000
+
+
+def _no_tool_message(missing: str | None = None) -> str:
+    from rfv.firmware.arm import ARM_BUILD, FW_NAME
+
+    head = f"{missing} is not installed (Debian package {TOOL_PACKAGES[missing]})" if missing else \
+        "no flashing tool found"
+    return (f"{head}: install st-flash (sudo apt install stlink-tools) or openocd (sudo apt install "
+            f"openocd), or copy {ARM_BUILD / (FW_NAME + '.bin')} to the NUCLEO's USB drive "
+            "(NODE_F767ZI) as the fallback (docs/bringup.md)")
+
+
+def _verify_st_flash(binary: Path) -> None:
+    """Reads the flash back with st-flash and compares it with the image written."""
+    import tempfile
+
+    data = binary.read_bytes()
+    with tempfile.TemporaryDirectory() as tmp:
+        back = Path(tmp) / "readback.bin"
+        cmd = ["st-flash", "read", str(back), hex(FLASH_BASE), str(len(data))]
+        print(" ".join(cmd))
+        proc = subprocess.run(cmd)
+        if proc.returncode != 0 or not back.exists():
+            raise RfvError(f"verify: st-flash read failed with exit status {proc.returncode}")
+        got = back.read_bytes()
+    if got != data:
+        diff = next((i for i, (a, b) in enumerate(zip(got, data)) if a != b), min(len(got), len(data)))
+        raise RfvError(f"verify failed: flash differs from {binary.name} at 0x{FLASH_BASE + diff:08X} "
+                       "(write it again; if it persists, the flash may be read-protected: "
+                       "st-flash erase, or STM32CubeProgrammer to clear RDP)")
+    print(f"verified: {len(data)} bytes at 0x{FLASH_BASE:08X} match {binary.name}")
+
+
 def _flash(args) -> int:
     from rfv.firmware.arm import ARM_BUILD, FW_NAME, flash_tools
     tools = dict(flash_tools())
@@ -90,10 +128,9 @@ def _flash(args) -> int:
         from rfv.firmware.build import REPO
         tools["pio"] = ["pio", "run", "-d", str(REPO), "-e", "nucleo_f767zi", "-t", "upload"]
     if args.tool and args.tool not in tools:
-        raise RfvError(f"{args.tool} is not available on this machine")
+        raise RfvError(_no_tool_message(args.tool))
     if not tools:
-        raise RfvError("no flashing tool found: install st-flash (stlink-tools) or openocd, "
-                       "or PlatformIO's ststm32 platform for `pio run -e nucleo_f767zi -t upload`")
+        raise RfvError(_no_tool_message())
     name = args.tool or next(iter(tools))
     elf = ARM_BUILD / f"{FW_NAME}.elf"
     if name != "pio" and not elf.exists():
@@ -103,6 +140,10 @@ def _flash(args) -> int:
     proc = subprocess.run(cmd)
     if proc.returncode != 0:
         raise RfvError(f"{name} failed with exit status {proc.returncode}")
+    if name == "st-flash":
+        _verify_st_flash(elf.with_suffix(".bin"))
+    elif name == "openocd":
+        print("verified by openocd (program ... verify)")
     return 0
 
 

@@ -42,6 +42,13 @@ def register(subparsers) -> None:
     p.add_argument("--truth", metavar="FILE.csv", help="write the simulated truth (rfv sim's columns, then z gamma ...)")
     p.add_argument("--tickfile", metavar="FILE", help="record every firmware-core call (rfv.firmware.tickfile)")
     p.add_argument("--substeps", type=int, default=1, metavar="N", help="RK4 steps per 2 ms period (default 1)")
+    p.add_argument("--vn-baud", type=int, default=None, metavar="B",
+                   help="the simulated VN-100 was set up and saved at this baud (default: as from the "
+                        "factory, 115200; the firmware finds it and switches it to its ins_baud)")
+    from rfv.sil.injections import INJECTIONS
+    p.add_argument("--inject", action="append", choices=sorted(INJECTIONS), default=[], metavar="FAULT",
+                   help="put a fault on the simulated board (repeatable): " +
+                        "; ".join(f"{k}: {v}" for k, v in sorted(INJECTIONS.items())))
     for opt, dest, what in IC_OPTIONS:
         p.add_argument(opt, dest=dest, type=float, default=None, metavar="VALUE",
                        help=f"initial {what} (default: the scenario's)")
@@ -60,8 +67,17 @@ def board_config_from_args(args):
         ics[dest] = v
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
+    from rfv.sil.injections import board_keywords
+
+    faults = board_keywords(getattr(args, "inject", []))
+    firmware = faults.pop("firmware", None)
+    from rfv.sil.sensors.vn100 import Vn100Setup
+
+    # the VN-100 as it comes from the factory (115200 baud): what a first contact meets
+    vn = Vn100Setup.configured(int(args.vn_baud)) if args.vn_baud else Vn100Setup()
     cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
-                          tickfile=args.tickfile, block=1 if args.realtime else 25)
+                          tickfile=args.tickfile, block=1 if args.realtime else 25, firmware=firmware,
+                          vn_setup=vn, **faults)
     duration = sc.duration if args.duration is None else args.duration
     if not math.isfinite(duration) or duration < 0:
         raise RfvError(f"--duration must be >= 0 s, got {duration}")

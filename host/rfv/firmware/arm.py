@@ -24,12 +24,14 @@ FW_NAME = "rfv_nucleo_f767zi"
 FLASH_ORIGIN = 0x08000000
 FLASH_BUDGET = 64 * 1024
 RAM_BUDGET = 32 * 1024
-RAM_SECTIONS = (".data", ".bss")
+RAM_SECTIONS = (".data", ".bss", ".dma", ".noinit")
 # Exception entry with the FPU context (lazy stacking reserves it): 26 words + alignment.
 EXCEPTION_FRAME_BYTES = 108
-# Interrupt handlers (all at the same priority, so they never nest).
+# Interrupt handlers at priority 0x10 (they never nest among themselves) ...
 ISR_ROOTS = ("USART6_IRQHandler", "USART2_IRQHandler", "DMA1_Stream6_IRQHandler",
              "TIM6_DAC_IRQHandler")
+# ... and the edge-timing EXTI handlers at priority 0, which preempt them (one level more).
+HIGH_ISR_ROOTS = ("EXTI0_IRQHandler", "EXTI1_IRQHandler", "EXTI3_IRQHandler", "EXTI15_10_IRQHandler")
 
 
 def _run(cmd, what, cwd=None):
@@ -188,12 +190,20 @@ def stack_report(build_dir: Path = ARM_BUILD) -> StackReport:
     if "main" not in frames:
         raise RfvError("main() is not in the call graph")
     m_depth, m_path = deepest("main", ())
-    i_depth, i_path = 0, []
-    for root in ISR_ROOTS:
-        if root in frames:
-            d, p = deepest(root, ())
-            if d > i_depth:
-                i_depth, i_path = d, p
+    def worst(roots) -> tuple[int, list]:
+        depth, path = 0, []
+        for root in roots:
+            if root in frames:
+                d, p = deepest(root, ())
+                if d > depth:
+                    depth, path = d, p
+        return depth, path
+
+    i_depth, i_path = worst(ISR_ROOTS)
+    h_depth, h_path = worst(HIGH_ISR_ROOTS)
+    if h_depth:  # an EXTI handler on top of the deepest other handler: one more exception frame
+        i_depth += EXCEPTION_FRAME_BYTES + h_depth
+        i_path = i_path + ["(preempted by)"] + h_path
     largest = sorted(((v, labels.get(k, k)) for k, v in frames.items()), reverse=True)[:5]
     return StackReport(m_depth, i_depth, m_depth + i_depth + EXCEPTION_FRAME_BYTES, m_path, i_path,
                        sorted(set(dynamic)), sorted(unknown), largest)

@@ -76,7 +76,11 @@ class BoardConfig:
     encoder_offsets: tuple[int, int] = (0, 0)
     glitches: list = field(default_factory=list)  # (wheel 1|2, t [s], counts, spike)
     resets: list = field(default_factory=list)  # board (MCU) resets: t [s], or (t, FaultKind name)
-    vn_setup: Vn100Setup = field(default_factory=Vn100Setup)  # VN-100 power-on state and wiring
+    # VN-100 power-on state and wiring; None: already set up (and saved) at the firmware's
+    # ins_baud, wired on port 1. Vn100Setup() is a sensor from the factory (115200 baud).
+    vn_setup: Vn100Setup | None = None
+    clock_source: int = 0  # ClockSource the board reports (1: HSE failed, running on the HSI)
+    stuck_wheels: tuple = ()  # wheels (1, 2) whose encoder counter never moves (unplugged)
     use_edges: bool = True
     timing: BoardTiming = field(default_factory=BoardTiming)  # the board's time base (sensors/timing.py)
     block: int = 25  # periods integrated ahead at once (1 in real time for the lowest latency)
@@ -116,7 +120,7 @@ class SimBoard:
             from rfv.firmware.tickfile import RecordingCore
             self.core = RecordingCore(self.core_obj, writer)
         self.plant = plant_mod.Plant(p, cfg.s0, cfg.body_inputs, period_s=self.period, substeps=cfg.substeps)
-        vs = cfg.vn_setup
+        vs = cfg.vn_setup if cfg.vn_setup is not None else Vn100Setup.configured(self.fw_config.ins_baud)
         self.vn = Vn100Sim(noise=cfg.vn_noise, mounting=mount, seed=cfg.seed, faults=cfg.vn_faults,
                            baud=vs.power_on_baud, port=vs.port, checksum=vs.checksum)
         self.vn.line_baud = self.core.ins_uart_baud()
@@ -175,7 +179,8 @@ class SimBoard:
         self._host_in += data
 
     def _set_board_health(self, reset_flags: int) -> None:
-        self.core.set_board_health(reset_flags=reset_flags, **self.fault_record)
+        self.core.set_board_health(reset_flags=reset_flags, clock_source=self.cfg.clock_source,
+                                   **self.fault_record)
 
     def _reset_board(self, now: float, fault: str | None = None) -> None:
         """MCU reset: the core reboots, its clock and the timers' counters restart at 0 (the radio
@@ -260,6 +265,13 @@ class SimBoard:
         else:
             c1, e1 = self._enc_plans[0].sample()
             c2, e2 = self._enc_plans[1].sample()
+        if self.cfg.stuck_wheels:
+            if not hasattr(self, "_stuck"):
+                self._stuck = {1: (c1, e1), 2: (c2, e2)}
+            if 1 in self.cfg.stuck_wheels:
+                c1, e1 = self._stuck[1]
+            if 2 in self.cfg.stuck_wheels:
+                c2, e2 = self._stuck[2]
         if boot:
             e1 = (e1[0], (e1[1] - int(round(boot * 1e9))) % (1 << 32))
             e2 = (e2[0], (e2[1] - int(round(boot * 1e9))) % (1 << 32))

@@ -4,6 +4,8 @@
 // all of that:
 //   probe:    "$VNRRG,01*XX" (model register) at each baud of kBauds in turn, starting with the
 //             configured ins_baud, until a reply comes (the board's UART follows uart_baud());
+//             each baud waits 5 ms plus twice a 40-character reply's time at that baud (5.9 ms
+//             at 921600, 12 ms at 115200, 88 ms at 9600), at most ins_reply_timeout_ms;
 //   check:    the binary output (kPacketBytes per sample at 800 / rate_div Hz, 10 bits per byte)
 //             must fit ins_baud, else RATE_EXCEEDS_BAUD (the sensor would answer VNERR 12);
 //   baud:     "$VNWRG,05,<ins_baud>*XX" when it was found at another baud; the sensor answers at
@@ -46,6 +48,7 @@ public:
     static constexpr uint32_t kLostUs = 100000;      // no sample for this long in OK: lost
     static constexpr uint32_t kPortWaitUs = 50000;   // output written: first sample within this
     static constexpr uint32_t kPacketBytes = 38;     // binary packet of Vn100Parser
+    static constexpr uint32_t kProbeReply = 40;      // characters of the longest model reply
     static constexpr int kNumBauds = 9;
     // The VN-100's baud rates (register 5), most likely first after ins_baud: the factory 115200.
     static constexpr uint32_t kBauds[kNumBauds] = {115200, 921600, 460800, 230400, 128000,
@@ -86,6 +89,7 @@ private:
     void fail_attempt(uint64_t now_us, bool rejected);
     void give_up(uint64_t now_us, InsState st);
     void next_probe(uint64_t now_us);
+    uint32_t probe_timeout_us() const;
 
     uint16_t rate_div_ = 1;
     uint32_t ins_baud_ = 921600;

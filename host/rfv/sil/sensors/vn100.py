@@ -419,13 +419,14 @@ class Vn100Sim:
             if err:
                 self._reply(t, self._msg(vnerr(err)), error=True)
             else:
-                self._reply(t, self._msg(body.decode("ascii")))
+                reply = self._msg(body.decode("ascii"))
+                self._reply(t, reply)
                 if self._new_checksum is not None:
                     self.checksum = self._new_checksum
                 if self._new_baud is not None:
-                    # the reply leaves at the old baud; the port switches after it
+                    # the reply leaves at the old baud; the port switches once it has
                     port, v = self._new_baud
-                    self._baud_switch = (t + self.latency_s + 64 * 10.0 / self.port_baud[port], port, v)
+                    self._baud_switch = (t + self.latency_s + len(reply) * 10.0 / self.port_baud[port], port, v)
                 if reg in (6, 7) or reg in self.binary:
                     self._config_changed(t + self.latency_s)
             return
@@ -516,11 +517,14 @@ class Vn100Sim:
             i += 1
         if i:
             del ready[:i]
-        if self._baud_switch is not None and self._baud_switch[0] <= t_end:
-            _, port, v = self._baud_switch
-            self.port_baud[port] = v
-            self._baud_switch = None
+        switch = self._baud_switch
+        if switch is not None and switch[0] <= t_end:
+            self._baud_switch = None  # applied below, after what left the wire at the old baud
+        else:
+            switch = None
         if not self._on_wire or self._on_wire[0][0] >= t_end:
+            if switch:
+                self.port_baud[switch[1]] = switch[2]
             return []
         sent = [c for c in self._on_wire if c[0] < t_end]
         self._on_wire = self._on_wire[len(sent):]
@@ -530,6 +534,8 @@ class Vn100Sim:
             g = self._garble
             sent = [(tc, g.integers(0, 256, max(1, round(len(b) * self.line_baud / self.baud)),
                                     dtype=np.uint8).tobytes()) for tc, b in sent]
+        if switch:
+            self.port_baud[switch[1]] = switch[2]
         return sent
 
     def step(self, t0: float, t1: float, truth) -> list[tuple[float, bytes]]:
