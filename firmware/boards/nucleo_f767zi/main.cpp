@@ -111,10 +111,14 @@ void encoder_init(Tim* enc) {
     enc->CR1 = 1u;                           // CEN
 }
 
-void usart_init(Usart* u, uint32_t pclk, uint32_t baud, bool dma_tx) {
-    u->CR1 = 0;  // UE = 0: BRR is writable (RM0410 USART_BRR)
+// cts: hardware CTS flow control (RM0410, USART chapter, "RS232 hardware flow control": with
+// USART_CR3.CTSE = 1 the transmitter checks nCTS before each frame and holds while it is high;
+// a frame in progress completes). The TX DMA then simply waits, so the core's queue backs up.
+void usart_init(Usart* u, uint32_t pclk, uint32_t baud, bool dma_tx, bool cts = false) {
+    u->CR1 = 0;  // UE = 0: BRR and CR3 are writable (RM0410 USART_BRR, USART_CR3)
     u->BRR = (pclk + baud / 2) / baud;       // oversampling by 16
-    u->CR3 = dma_tx ? (1u << 7) : 0u;        // DMAT
+    u->CR3 = (dma_tx ? (1u << 7) : 0u)       // DMAT
+             | (cts ? (1u << 9) : 0u);       // CTSE (written while UE = 0, as CR3 requires)
     u->CR1 = (1u << 5) | (1u << 3) | (1u << 2) | 1u;  // RXNEIE, TE, RE, UE
 }
 
@@ -236,9 +240,11 @@ int main() {
         pin_af(p);
         pin_no_pull(p);
     }
-    for (const board::Pin& p : {board::kInsTx, board::kInsRx, board::kRadioTx, board::kRadioRx}) pin_af(p);
+    for (const board::Pin& p : {board::kInsTx, board::kInsRx, board::kRadioTx, board::kRadioRx, board::kRadioCts})
+        pin_af(p);
     pin_pullup(board::kInsRx);
     pin_pullup(board::kRadioRx);
+    pin_pullup(board::kRadioCts);
     pin_out(board::kLedStatus);
     pin_out(board::kLedFault);
 
@@ -248,7 +254,7 @@ int main() {
     encoder_init(TIM5);
     uint32_t ins_baud = g_core.ins_uart_baud();
     usart_init(USART6, board::kApb2Hz, ins_baud, false);
-    usart_init(USART2, board::kApb1Hz, cfg.radio_baud, true);
+    usart_init(USART2, board::kApb1Hz, cfg.radio_baud, true, true);  // XBee: CTS on PD3
     timebase_init(cfg.period_us);
     for (int irq : {board::kIrqUsart6, board::kIrqUsart2, board::kIrqDma1Stream6, board::kIrqTim6Dac}) {
         nvic_priority(irq, 0x10);
