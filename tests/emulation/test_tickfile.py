@@ -95,7 +95,7 @@ def test_host_replay_reproduces_the_recording_run(name, recorded):
     out = tf.replay_host(path)
     assert out.take_mismatches == 0
     assert out.radio == rec.radio and len(out.radio) > 20000
-    assert out.ins_tx == rec.ins_tx and out.ins_tx.startswith(b"$VNWRG,")
+    assert out.ins_tx == rec.ins_tx and out.ins_tx.startswith(b"$VNRRG,01*72")  # the VN-100 search
 
 
 def test_replay_notices_a_recording_it_does_not_reproduce(recorded):

@@ -36,9 +36,9 @@ def test_default_contact_detector_never_drops_contact_while_rolling(host_library
     release = cfg.contact_threshold + cfg.contact_hysteresis  # [rad/s]
     t, contact, diff = _telemetry(name, duration, seed)
     assert len(t) == round(duration / 0.002)
-    # contact is acquired after `debounce` fresh ticks (the first VN-100 sample arrives in the
-    # first period), then held for the whole scenario
-    boot = (cfg.contact_debounce + 2) * 0.002
+    # contact is acquired after `debounce` fresh ticks (the first VN-100 sample arrives within 3
+    # periods: the model-register read, the two writes, the sample), then held for the scenario
+    boot = (cfg.contact_debounce + 3) * 0.002
     assert contact[t > boot].all(), t[(t > boot) & ~contact][:5]
     # and with margin: the statistic stays below the release level (worst: 0.013 rad/s, gyroscopic;
     # 0.14 rad/s in yaw-kick at a wheel reversal before the estimator kept edge positions across

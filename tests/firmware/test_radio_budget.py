@@ -42,17 +42,21 @@ def test_api_mode_default_fits_in_90_percent_of_the_link(host_library):
     tel = [f for f in frames if f.name == "Telemetry"]
     assert len(tel) == SECONDS * 500 and dec.seq_gaps == 0 and dec.crc_failures == 0
     assert sum(f.name == "Status" for f in frames) == SECONDS
-    # 2 telemetry frames (64 B) per 82-byte request, 250 requests/s, + Status in its own: 89.2 %
+    assert sum(f.name == "Health" for f in frames) == SECONDS
+    # 2 telemetry frames (64 B) per 82-byte request, 250 requests/s, + Status and Health once a
+    # second, each in its own request: 89.6 %
     tel_size, st_size = g.MESSAGES["Telemetry"].frame_size, g.MESSAGES["Status"].frame_size
-    expected = (250 * (2 * tel_size + 18) + (st_size + 18)) / 23040
-    assert share == pytest.approx(expected, abs=1e-3) and expected == pytest.approx(0.892, abs=1e-3)
+    h_size = g.MESSAGES["Health"].frame_size
+    expected = (250 * (2 * tel_size + 18) + (st_size + 18) + (h_size + 18)) / 23040
+    assert share == pytest.approx(expected, abs=1e-3) and expected == pytest.approx(0.8957, abs=1e-3)
 
 
 def test_transparent_mode_fits_in_70_percent_of_the_link(host_library):
     data, share = _run(xbee_mode=0)
     assert share <= 0.70, share
-    expected = (500 * g.MESSAGES["Telemetry"].frame_size + g.MESSAGES["Status"].frame_size) / 23040
-    assert share == pytest.approx(expected, abs=1e-3) and expected == pytest.approx(0.696, abs=1e-3)
+    expected = (500 * g.MESSAGES["Telemetry"].frame_size + g.MESSAGES["Status"].frame_size
+                + g.MESSAGES["Health"].frame_size) / 23040
+    assert share == pytest.approx(expected, abs=1e-3) and expected == pytest.approx(0.6988, abs=1e-3)
 
 
 def test_one_sample_per_request_would_overflow_the_link(host_library):

@@ -41,4 +41,4 @@ def test_recording_core_replays_identically(host_library, tmp_path):
     out = tf.replay_host(path)
     assert out.take_mismatches == 0
     assert out.radio == b"".join(radio) and len(out.radio) > 10000
-    assert out.ins_tx == b"".join(ins) and out.ins_tx.startswith(b"$VNWRG,")
+    assert out.ins_tx == b"".join(ins) and out.ins_tx.startswith(b"$VNRRG,01*72")  # the VN-100 search
