@@ -17,8 +17,10 @@ def _check(*inject, seconds="2.2"):
     try:
         path = sil.stdout.readline().strip()
         assert path.startswith("/dev/pts/"), (path, sil.stderr.read())
-        chk = subprocess.run([*RFV, "board", "check", "--port", path], capture_output=True, text=True,
-                             timeout=60)
+        # listen until the simulated board ends its run and closes the port (a real board is
+        # listened to for the default 2.5 s; a loaded machine may run the simulation slower)
+        chk = subprocess.run([*RFV, "board", "check", "--port", path, "--listen", "30"], capture_output=True,
+                             text=True, timeout=120)
     finally:
         try:
             sil.wait(timeout=30)

@@ -258,8 +258,8 @@ def test_board_reset_mid_stream():
     assert tel[k].fields["flags"] & 32 and tel[k].fields["t_board"] == pytest.approx(0.002)
     assert tel[k - 1].fields["t_board"] == pytest.approx(0.998)
     after = tel[k:]
-    # consecutive telemetry frames: +1, or +3 around the once-a-second Status and Health frames
-    assert len(after) >= 495 and all((b.seq - a.seq) % 256 in (1, 3) for a, b in zip(after, after[1:]))
+    # consecutive telemetry frames: +1, or +2 around a Status or a Health frame (each once a second)
+    assert len(after) >= 495 and all((b.seq - a.seq) % 256 in (1, 2) for a, b in zip(after, after[1:]))
     assert r.state["ins_state"] == 1  # the core reconfigured the (still running) VN-100
     # the host sees one restart, not lost frames, and numbers the boot segments
     assert r.decoder.restarts == 1 and r.decoder.seq_gaps == 0

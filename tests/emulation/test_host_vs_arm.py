@@ -94,7 +94,8 @@ def test_generated_scenario_matches_host(name, recorded, arm_image):
         assert decoded.status[-1]["ins_crc_errors"] > 0
     elif name == "silent_vn100":  # silent 0.6..1.8 s: fault flag raised, then reconfigured
         assert _flag_count(decoded, "ins_fault") > 100 and _flag_count(decoded, "ins_fresh") > 300
-        assert st["ins_stale"] > 500 and st["ins_state"] == 1 and st["ins_config_retries"] > 0
+        assert st["ins_stale"] > 500 and st["ins_state"] == 1
+        assert host.ins_tx.count(b"$VNRRG,01*72") >= 2  # searched for again after the loss
     elif name == "encoder_glitch":
         assert st["encoder_glitches"] == 3 and _flag_count(decoded, "encoder_glitch") >= 3
     elif name == "commands":  # STOP/START streaming, READ_CONFIG, ZERO_ENCODERS: acknowledged

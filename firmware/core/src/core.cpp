@@ -273,7 +273,8 @@ void Core::tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_ca
     if (++ticks_since_status_ >= ticks_per_status_) {
         ticks_since_status_ = 0;
         send_status(now_us);
-        send_health();
+    } else if (ticks_since_status_ == ticks_per_status_ / 2) {
+        send_health();  // half a second after Status: the two frames' cost on different ticks
     }
 }
 

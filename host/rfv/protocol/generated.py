@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "7cc23a0a77674d414c4794cf9782c1d317d834b68d9fb25a33e73a26e75569b1"
+DEFINITION_SHA256 = "a483f14bf98328e72bf8336fed21dbf145453ed51ca075af683e7d33d03f3ce1"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -423,7 +423,7 @@ MESSAGES: dict[str, MessageSpec] = {
         name="Health",
         id=0x05,
         direction="board_to_host",
-        doc='With each Status (about once a second) and on READ_HEALTH: why the board reset, what it runs on, whether the VN-100 and the encoders were found, and the hardware counters.',
+        doc='Once a second (half a second after each Status) and on READ_HEALTH: why the board reset, what it runs on, whether the VN-100 and the encoders were found, and the hardware counters.',
         fields=(
             FieldSpec(
                 name="reset_flags", type="u8", offset=0, size=1, struct_char="B",

@@ -11,7 +11,7 @@
 //   4. Eq. 58 (sigma_dot, alpha_dot with gamma), Eq. 61 (yF_dot), Eq. 62 (sigma_dot_odom),
 //      contact flag (ContactDetector).
 //   5. queue one Telemetry frame if streaming; a Status frame every second.
-// Health: with every Status a Health frame (health.cpp): the board's reset cause, fault record,
+// Health: once a second, half a second after each Status, a Health frame (health.cpp): the board's reset cause, fault record,
 // clock source and counters (set_board_health), the VN-100 found (baud, port, model), and per
 // wheel whether the counter moved and whether edge times arrive.
 // Fault handling: a VN-100 that stops answering shows as ins_fault + ins_state NOT_ANSWERING and

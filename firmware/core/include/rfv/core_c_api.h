@@ -204,7 +204,7 @@ RFV_API void rfv_core_get_state(const rfv_core* core, rfv_state* out);
 
 /*
  * Board health: what only the board layer knows, reported in the Health message (protocol
- * id 0x05, sent with every Status). The board sets it whenever a value changes (the NUCLEO once
+ * id 0x05, sent once a second between two Status frames). The board sets it whenever a value changes (the NUCLEO once
  * at boot for the reset cause, fault record and clock source, then its counters each tick);
  * counters are totals since boot, the core saturates them to 16 bits in the message.
  * 44 bytes, no padding.
