@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, Footer, Header, Metadata, Schema
+from mcap.records import Channel, Chunk, ChunkIndex, Header, Metadata, Schema
 
 from rfv.capture import topics
 from rfv.errors import RfvError
