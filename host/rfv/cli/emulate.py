@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rfv.cli._paths import add_overwrite
 from rfv.errors import RfvError
 from rfv.firmware import tickfile
 from rfv.firmware.emulate import (CALL_CLASSES, ICOUNT_SHIFT, MODES, STM32_CYCLES_PER_PERIOD, EmulationResult,
@@ -44,6 +45,7 @@ def add_cli(subparsers) -> None:
                    help="also replay the host build with the same inputs and compare the bytes")
     p.add_argument("--save-ticks", type=Path, metavar="FILE", help="keep the recorded tick file")
     p.add_argument("--out", type=Path, metavar="FILE", help="write the emulated radio bytes to FILE")
+    add_overwrite(p)
     p.add_argument("--profile", action="store_true",
                    help="also print the instructions per function (slow: QEMU logs every block)")
     p.set_defaults(func=cli_run)
@@ -130,12 +132,19 @@ def summary_lines(result: EmulationResult) -> list[str]:
 
 def cli_run(args) -> int:
     import math
+    import os
     import time
+
+    from rfv.cli._paths import atomic_output, output_file
 
     if args.ticks is None and (not math.isfinite(args.duration) or not 0 < args.duration <= 60):
         raise RfvError(f"--duration must be in (0, 60] s, got {args.duration}")
-    if args.out is not None and not args.out.parent.is_dir():
-        raise RfvError(f"{args.out}: directory {args.out.parent} does not exist")
+    if args.out is not None:
+        output_file(args.out, overwrite=args.overwrite, inputs=[args.ticks])
+    if args.save_ticks is not None:
+        output_file(args.save_ticks, overwrite=args.overwrite, inputs=[args.ticks])
+        if args.out is not None and os.path.abspath(args.out) == os.path.abspath(args.save_ticks):
+            raise RfvError(f"{args.out}: --out and --save-ticks name the same file")
     find_qemu()
     image = ensure_image()
     with tempfile.TemporaryDirectory(prefix="rfv-emulate-cli-") as tmp:
@@ -171,7 +180,8 @@ def cli_run(args) -> int:
                       f"first difference at byte {n})")
                 status = 1
         if args.out is not None:
-            args.out.write_bytes(result.radio)
+            with atomic_output(args.out) as out_tmp:
+                out_tmp.write_bytes(result.radio)
             print(f"radio bytes written to {args.out}")
         if args.profile:
             print("\ninstructions per function (whole run, incl. the runner's own work):")
