@@ -1,7 +1,8 @@
 """Memory of `rfv sil --lockstep` against its duration: peak resident set size (ru_maxrss of
 the process, from wait4) of a 1-minute run and of a long run (1 hour by default; set
 RFV_BENCH_MEMORY_LONG_S, e.g. 600, when the hour takes too long on a loaded machine), both
-without --truth, and of the long run with --truth (streamed to the file). The requirement: the
+without --truth, and of a run with --truth (streamed to the file; as long as the long run, or
+RFV_BENCH_MEMORY_TRUTH_S). The requirement: the
 long run within 20 % of the 1-minute run. Prints the load average and the lockstep speed.
 
     python3 -m pytest benchmarks/bench_sil_memory.py -m slow -s
@@ -44,8 +45,9 @@ def test_bench_sil_lockstep_memory_is_flat(tmp_path):
     long, f_long = _peak_rss_mb(tmp_path, long_s, truth=False)
     print(f"rfv sil --lockstep {long_s:g} s, no --truth: peak RSS {long:7.1f} MB ({f_long:.0f}x real time)"
           f" = {long / short:.3f} x the 60 s run")
-    with_truth, f_truth = _peak_rss_mb(tmp_path, long_s, truth=True)
-    print(f"rfv sil --lockstep {long_s:g} s, --truth streamed: peak RSS {with_truth:7.1f} MB "
+    truth_s = float(os.environ.get("RFV_BENCH_MEMORY_TRUTH_S", long_s))
+    with_truth, f_truth = _peak_rss_mb(tmp_path, truth_s, truth=True)
+    print(f"rfv sil --lockstep {truth_s:g} s, --truth streamed: peak RSS {with_truth:7.1f} MB "
           f"({f_truth:.0f}x real time) = {with_truth / short:.3f} x the 60 s run")
     print(f"load average {os.getloadavg()[0]:.2f}"
           + ("" if long_s >= 3600 else f" (long run {long_s:g} s, not the hour: "

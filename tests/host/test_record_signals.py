@@ -4,7 +4,6 @@ SIGKILL `rfv repair` makes a file the official make_reader reads."""
 
 from __future__ import annotations
 
-import os
 import random
 import signal
 import threading
@@ -33,7 +32,7 @@ def _interrupt(sig: int) -> None:
 def test_signals_at_random_points_of_the_writer_leave_a_closed_file(tmp_path):
     rng = random.Random(12)
     data = stream_bytes(3000)
-    pid = os.getpid()
+    main = threading.main_thread().ident
     old = {s: signal.signal(s, lambda n, f: _interrupt(n)) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         for i in range(40):
@@ -42,8 +41,9 @@ def test_signals_at_random_points_of_the_writer_leave_a_closed_file(tmp_path):
             w = CaptureWriter(str(path), flush_interval=rng.choice([0.0, 0.002, 0.02]), fsync=False,
                               chunk_size=rng.choice([2048, 512 * 1024]))
             dec = StreamDecoder()
-            first = threading.Timer(rng.uniform(0.005, 0.06), os.kill, (pid, sig))
-            second = threading.Timer(rng.uniform(0.0, 0.004), os.kill, (pid, sig))
+            # to the main thread, as the kernel delivers them to a single-threaded recorder
+            first = threading.Timer(rng.uniform(0.005, 0.06), signal.pthread_kill, (main, sig))
+            second = threading.Timer(rng.uniform(0.0, 0.004), signal.pthread_kill, (main, sig))
             first.start()
             written = 0
             try:

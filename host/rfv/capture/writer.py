@@ -11,7 +11,8 @@ and the error; the file is closed and stays readable up to the last complete chu
 
 Signals: in the main thread, SIGINT and SIGTERM that arrive while the writer is in the middle of
 a write, a flush or close() are held until it has finished that step and then delivered (Ctrl-C
-still stops the recording, a second Ctrl-C during close() waits for the summary to be written),
+still stops the recording, a second Ctrl-C during close() waits for the summary to be written;
+signals_blocked for each message, signals_held for flush and close),
 so the file on disk is always a sequence of complete records: closed with its summary, or
 without one and readable up to its last flushed chunk. A recording killed with SIGKILL keeps
 everything flushed; `rfv repair` rewrites it with a summary for tools that need one.
@@ -71,6 +72,24 @@ def signals_held():
             signal.signal(s, h if h is not None else signal.SIG_DFL)
         if pending:
             _deliver(pending[0], None, old)  # now, with the handler the caller had
+
+
+@contextlib.contextmanager
+def signals_blocked():
+    """The cheap form of signals_held for the per-message work: SIGINT and SIGTERM blocked
+    for the main thread (pthread_sigmask: two system calls instead of swapping handlers); a
+    signal that comes meanwhile stays pending in the kernel and is handled right after. It
+    holds off every signal of a single-threaded recorder (rfv record); in a process with other
+    threads the kernel may hand the signal to one of them, so flush and close, where the file
+    is written, use signals_held."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _deliver(signum: int, frame, old: dict) -> None:
@@ -146,11 +165,11 @@ class CaptureWriter:
         self._flush_now()
 
     # -- writing -----------------------------------------------------------------------
-    def _guard(self, fn, *args):
+    def _guard(self, fn, *args, hold=signals_blocked):
         if self._closed:
             raise RfvError(f"{self.path} is already closed")
         try:
-            with signals_held():
+            with hold():
                 return fn(*args)
         except OSError as exc:
             self._fail(exc)
@@ -223,7 +242,7 @@ class CaptureWriter:
 
     def flush(self) -> None:
         """Close the chunk in progress and push it to the disk (fsync)."""
-        self._guard(self._flush_now)
+        self._guard(self._flush_now, hold=signals_held)
 
     def _flush_now(self) -> None:
         self._mcap.flush()
@@ -251,7 +270,7 @@ class CaptureWriter:
                     pass
             self._file.close()
             self._closed = True  # before a held signal is delivered at the end of _guard
-        self._guard(finish)
+        self._guard(finish, hold=signals_held)
 
     def __enter__(self) -> "CaptureWriter":
         return self
