@@ -4,20 +4,19 @@ SIGKILL `rfv repair` makes a file the official make_reader reads."""
 
 from __future__ import annotations
 
-import random
-import signal
-import threading
-import time
+import json
+import os
+import subprocess
+import sys
 
 import pytest
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from hostframes import stream_bytes
-from hostsupport import record_bytes
-from rfv.capture import CaptureWriter, read_capture, topics
+from hostsupport import REPO, record_bytes, rfv_env
+from rfv.capture import read_capture, topics
 from rfv.cli import main as rfv_main
-from rfv.protocol.stream import StreamDecoder
 
 
 def _official_messages(path) -> int:
@@ -25,56 +24,74 @@ def _official_messages(path) -> int:
         return sum(1 for _ in make_reader(f).iter_messages())
 
 
-def _interrupt(sig: int) -> None:
-    raise KeyboardInterrupt  # Ctrl-C's behaviour, and what rfv's SIGTERM handler raises
+# Runs in its own process (a signal that escaped the test would end pytest): writes captures
+# while SIGINT or SIGTERM (raising KeyboardInterrupt, as rfv's handlers do) come at random
+# points, a second one while the file is being closed; prints the reads written per file.
+WRITER_UNDER_SIGNALS = r"""
+import json, random, signal, sys, threading, time
+from hostframes import stream_bytes
+from rfv.capture import CaptureWriter
+from rfv.protocol.stream import StreamDecoder
+
+def interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+out = sys.argv[1]
+rng = random.Random(12)
+data = stream_bytes(3000)
+main = threading.main_thread().ident
+for s in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(s, interrupt)
+written = {}
+for i in range(40):
+    sig = rng.choice([signal.SIGINT, signal.SIGTERM])
+    path = f"{out}/s{i}.mcap"
+    w = CaptureWriter(path, flush_interval=rng.choice([0.0, 0.002, 0.02]), fsync=False,
+                      chunk_size=rng.choice([2048, 512 * 1024]))
+    dec = StreamDecoder()
+    # to the main thread, as the kernel delivers them to a single-threaded recorder
+    first = threading.Timer(rng.uniform(0.005, 0.06), signal.pthread_kill, (main, sig))
+    second = threading.Timer(rng.uniform(0.0, 0.004), signal.pthread_kill, (main, sig))
+    first.start()
+    n = 0
+    try:
+        try:
+            k, t = 0, 1_700_000_000_000_000_000
+            while True:
+                piece = data[k:k + 320] or data[:320]
+                k = (k + 320) % len(data)
+                t += 20_000_000
+                w.write_raw(t, piece)
+                w.write_frames(t, dec.feed(piece))
+                n += 1
+        except KeyboardInterrupt:
+            second.start()  # a second Ctrl-C while the file is being closed
+            w.close()
+            second.join()
+            time.sleep(0.02)  # let it be delivered here
+    except KeyboardInterrupt:
+        second.join()
+        time.sleep(0.02)
+    first.cancel()
+    w.close()  # a no-op unless the second signal cut close() short (it must not have)
+    written[path] = n
+print(json.dumps(written))
+"""
 
 
 def test_signals_at_random_points_of_the_writer_leave_a_closed_file(tmp_path):
-    rng = random.Random(12)
-    data = stream_bytes(3000)
-    main = threading.main_thread().ident
-    old = {s: signal.signal(s, lambda n, f: _interrupt(n)) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        for i in range(40):
-            sig = rng.choice([signal.SIGINT, signal.SIGTERM])
-            path = tmp_path / f"s{i}.mcap"
-            w = CaptureWriter(str(path), flush_interval=rng.choice([0.0, 0.002, 0.02]), fsync=False,
-                              chunk_size=rng.choice([2048, 512 * 1024]))
-            dec = StreamDecoder()
-            # to the main thread, as the kernel delivers them to a single-threaded recorder
-            first = threading.Timer(rng.uniform(0.005, 0.06), signal.pthread_kill, (main, sig))
-            second = threading.Timer(rng.uniform(0.0, 0.004), signal.pthread_kill, (main, sig))
-            first.start()
-            written = 0
-            try:
-                try:
-                    k, t = 0, 1_700_000_000_000_000_000
-                    while True:
-                        piece = data[k:k + 320] or data[:320]
-                        k = (k + 320) % len(data)
-                        t += 20_000_000
-                        w.write_raw(t, piece)
-                        w.write_frames(t, dec.feed(piece))
-                        written += 1
-                except KeyboardInterrupt:
-                    second.start()  # a second Ctrl-C while the file is being closed
-                    w.close()
-                    second.join()
-                    time.sleep(0.02)  # let it be delivered here
-            except KeyboardInterrupt:
-                second.join()
-                time.sleep(0.02)
-            finally:
-                first.cancel()
-                second.cancel()
-            w.close()  # if the second signal cut close() short (it must not have)
-            cap = read_capture(path)
-            assert cap.state == "complete", (i, cap.notice())
-            assert cap.counts[topics.RAW] in (written, written + 1)
-            assert _official_messages(path) == sum(cap.counts.values())
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
+    env = rfv_env()
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO / "tests" / "support"), env["PYTHONPATH"]])
+    r = subprocess.run([sys.executable, "-c", WRITER_UNDER_SIGNALS, str(tmp_path)],
+                       capture_output=True, text=True, timeout=300, env=env, cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    written = json.loads(r.stdout)
+    assert len(written) == 40
+    for path, n in written.items():
+        cap = read_capture(path)
+        assert cap.state == "complete", (path, cap.notice())
+        assert cap.counts[topics.RAW] in (n, n + 1)  # + the read the signal came after
+        assert _official_messages(path) == sum(cap.counts.values())
 
 
 def test_repair_makes_a_killed_recording_readable_by_the_official_reader(tmp_path, capsys):
