@@ -37,6 +37,7 @@ def _peak_rss_mb(tmp_path, duration: float, truth: bool) -> tuple[float, float]:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(4 * 3600)  # the hour of lockstep: minutes on an idle machine, more on a busy one
 def test_bench_sil_lockstep_memory_is_flat(tmp_path):
     long_s = float(os.environ.get("RFV_BENCH_MEMORY_LONG_S", "3600"))
     print(f"\nload average {os.getloadavg()[0]:.2f}")
