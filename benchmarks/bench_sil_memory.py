@@ -26,7 +26,12 @@ def _peak_rss_mb(tmp_path, duration: float, truth: bool) -> tuple[float, float]:
     t0 = time.perf_counter()
     p = subprocess.Popen([sys.executable, "-c", RFV_MAIN, *args], stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, env=rfv_env(), cwd=REPO)
-    _, status, usage = os.wait4(p.pid, 0)
+    try:
+        _, status, usage = os.wait4(p.pid, 0)
+    except BaseException:  # interrupted or timed out: stop our child
+        p.kill()
+        p.wait()
+        raise
     wall = time.perf_counter() - t0
     err = p.stderr.read().decode()
     p.stderr.close()

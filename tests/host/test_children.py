@@ -93,10 +93,15 @@ def test_sigterm_ends_a_command_running_the_qt_window(tmp_path):
     cap = tmp_path / "r.mcap"
     record_bytes(cap, stream_bytes(10000))  # 20 s at speed 1
     proc = rfv_start("replay", str(cap), "--speed", "1")
-    time.sleep(8)  # the window is up and replaying (a busy machine: generous)
-    assert proc.poll() is None
-    proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=30)
+    try:
+        time.sleep(8)  # starting, or the window up and replaying (a busy machine)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:  # our own child, by its pid
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 143, err
     assert err.strip().splitlines()[-1] == "rfv replay: terminated" and "Traceback" not in err
     assert out.startswith("replayed ")

@@ -62,11 +62,14 @@ def _in_qt_loop(frame) -> bool:
 def _on_sigterm(signum, frame):
     _terminated[0] = True
     if _in_qt_loop(frame):
-        from pyqtgraph.Qt import QtWidgets
+        from pyqtgraph.Qt import QtCore, QtWidgets
         app = QtWidgets.QApplication.instance()
         if app is not None:
             app.closeAllWindows()  # the window closes as if by its close button (recorder too)
             app.quit()
+            # and again once the loop runs: a signal during the window's setup comes before
+            # app.exec(), where quit() does nothing
+            QtCore.QTimer.singleShot(0, app.quit)
             return
     raise Terminated()
 
