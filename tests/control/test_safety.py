@@ -31,6 +31,9 @@ def test_boot_is_disarmed_with_zero_throttle_pulses():
     try:
         host.step(600)
         assert all(c["pwm_us"] == [1000] * 4 and c["arm_state"] == 0 for c in board.control_log)
+        assert host.last("ControlStatus") is None  # not sent while disarmed unless asked
+        host.command("ARM", 0)  # token 0 is never valid: refused, answered with a ControlStatus
+        host.step(2)
         st = host.last("ControlStatus").fields
         assert st["arm_state"] == ArmState.DISARMED and st["disarm_cause"] == DisarmCause.BOOT
         assert st["pwm1"] == pytest.approx(1000e-6) and st["FzB"] == 0.0
@@ -44,7 +47,9 @@ def test_arm_needs_the_token_and_zero_thrust_and_each_token_works_once():
     board = make_board(P)
     host = Host(board)
     try:
-        host.step(520)  # the first ControlStatus comes with the first Status, after 1 s
+        host.step(520)
+        host.command("ARM", 0)  # the token comes in the ControlStatus that answers any ARM
+        host.step(2)
         tok = host.last("ControlStatus").fields["arm_token"]
         host.command("ARM", (tok % 255) + 1)  # wrong token
         host.step(2)
@@ -62,6 +67,7 @@ def test_arm_needs_the_token_and_zero_thrust_and_each_token_works_once():
         assert _acks(host, 5)[-1].fields["result"] == AckResult.BUSY
         old = tok
         assert arm(host)  # zero-thrust reference, fresh token
+        host.step(5)  # the ControlStatus answering the ARM reaches the host
         assert host.last("ControlStatus").fields["arm_state"] == ArmState.ARMED
         host.command("DISARM")
         host.step(RAMP_TICKS + 2)
@@ -120,8 +126,10 @@ def test_link_loss_ramps_thrust_to_zero_then_disarms():
         fz0 = log[k_ramp - 1]["achieved"][3]
         assert fz0 > 1.0
         # the thrust stays under a cap that falls linearly from its value to zero
-        cap = fz0 * (1.0 - np.arange(len(fz)) / RAMP_TICKS)
-        assert np.all(fz <= cap + 1e-9) and fz[-1] <= fz0 / RAMP_TICKS + 1e-9
+        # (the simulated board's tick times are rounded to 1 us: the cap at tick k may be one
+        # microsecond of ramp, fz0 * 1e-6 / ramp_time, above the one of exactly k * 2 ms)
+        cap = fz0 * (1.0 - np.arange(len(fz)) / RAMP_TICKS) + fz0 * 1e-6 / D.ctl.ramp_time
+        assert np.all(fz <= cap + 1e-9) and fz[-1] <= fz0 / RAMP_TICKS + 1e-5
         assert all(c["pwm_us"] == [1000] * 4 for c in log[k_off:])
         assert log[-1]["disarm_cause"] == DisarmCause.LINK_LOSS
     finally:
@@ -160,29 +168,29 @@ def test_disarm_command_ramps_down():
 
 
 def test_reset_comes_up_disarmed():
-    host, _ = armed_and_rolling(P, seconds=1.0, resets=[1.8])
+    host, _ = armed_and_rolling(P, seconds=1.0, resets=[1.3])
     b = host.board
     try:
         # the reset happened during streaming: from then on every pulse is zero-throttle
         t = np.array([r[0] for r in b.truth_rows[1:]])
         log = b.control_log
-        after = [c for tt, c in zip(t, log) if tt > 1.8]
+        after = [c for tt, c in zip(t, log) if tt > 1.3]
         assert after and all(c["pwm_us"] == [1000] * 4 and c["arm_state"] == 0 for c in after)
         assert after[-1]["disarm_cause"] == DisarmCause.BOOT
-        assert any(c["arm_state"] == 1 for tt, c in zip(t, log) if tt < 1.8)
+        assert any(c["arm_state"] == 1 for tt, c in zip(t, log) if tt < 1.3)
     finally:
         b.close()
 
 
 def test_ins_fault_while_armed_disarms():
-    host, _ = armed_and_rolling(P, seconds=1.0, vn_faults=Vn100Faults(silent_windows=[(1.9, 3.0)]))
+    host, _ = armed_and_rolling(P, seconds=1.0, vn_faults=Vn100Faults(silent_windows=[(1.3, 3.0)]))
     b = host.board
     try:
         t = np.array([r[0] for r in b.truth_rows[1:]])
-        off = [tt for tt, c in zip(t, b.control_log) if tt > 1.9 and c["arm_state"] == 0]
-        # the newest sample is stale one period after the last one (<= 1.9 s), the timeout runs
+        off = [tt for tt, c in zip(t, b.control_log) if tt > 1.3 and c["arm_state"] == 0]
+        # the newest sample is stale one period after the last one (<= 1.3 s), the timeout runs
         # from the first stale tick, and the ticks fall every 2 ms: three periods of slack
-        assert off and D.ctl.ins_timeout <= off[0] - 1.9 <= D.ctl.ins_timeout + 0.006
+        assert off and D.ctl.ins_timeout <= off[0] - 1.3 <= D.ctl.ins_timeout + 0.006
         assert b.control_log[-1]["disarm_cause"] == DisarmCause.INS_FAULT
     finally:
         b.close()

@@ -68,6 +68,7 @@ def arm(host: Host, max_ticks: int = 1500) -> bool:
     """Zero-thrust reference, read the token from a ControlStatus, ARM with it; True if armed."""
     host.send("Reference", **_zero_ref())
     n0 = len(host.frames)
+    host.command("ARM", 0)  # never a valid token: answered with a ControlStatus (the token)
     if not wait_for(host, lambda: any(f.name == "ControlStatus" for f in host.frames[n0:]), max_ticks):
         return False
     token = host.last("ControlStatus").fields["arm_token"]

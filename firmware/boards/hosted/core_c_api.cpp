@@ -18,6 +18,7 @@ struct rfv_core {
 
 static_assert(sizeof(rfv_state) == 216, "rfv_state layout is part of the ABI");
 static_assert(sizeof(rfv_control_outputs) == 232, "rfv_control_outputs layout: host/rfv/firmware/core.py");
+static_assert(sizeof(rfv_link_state) == 32, "rfv_link_state layout is part of the ABI");
 static_assert(sizeof(void*) != 8 || sizeof(rfv_board_period_io) == 120,
               "rfv_board_period_io layout: host/rfv/firmware/core.py BoardPeriodIO");
 
@@ -158,6 +159,10 @@ uint8_t rfv_control_allocate(const double wrench[4], double thrust_cap, double o
     return a.saturation;
 }
 
+void rfv_core_get_link_state(const rfv_core* core, rfv_link_state* out) {
+    if (core && out) core->core.get_link_state(out);
+}
+
 size_t rfv_board_period(rfv_core* core, rfv_board_period_io* io) {
     // board_period.h: exactly the board's calls of one period, in order
     if (!io) return 0;
@@ -173,5 +178,19 @@ size_t rfv_board_period(rfv_core* core, rfv_board_period_io* io) {
     io->radio_n = io->radio_max > 0 ? rfv_core_take_radio_tx(core, io->radio_out, io->radio_max) : 0;
     return io->radio_n;
 }
+
+}  // extern "C"
+
+extern "C" {
+
+static_assert(sizeof(rfv_board_health) == 44, "rfv_board_health layout is part of the ABI");
+
+void rfv_core_set_board_health(rfv_core* core, const rfv_board_health* health) {
+    if (core && health) core->core.set_board_health(*health);
+}
+
+uint32_t rfv_core_ins_uart_baud(const rfv_core* core) { return core ? core->core.ins_uart_baud() : 0u; }
+
+int rfv_core_take_fault_clear(rfv_core* core) { return core && core->core.take_fault_clear() ? 1 : 0; }
 
 }  // extern "C"

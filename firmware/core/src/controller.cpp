@@ -92,8 +92,15 @@ void Controller::step(const ControlRef& r, const ControlMeas& m, double cap, dou
                 satbits |= proto::ControlSaturation::rotor_rate_limited;
             }
             al.thrust[i] = thrust_prev_[i] + d;
-            thrust_prev_[i] = al.thrust[i];
         }
+        // the cap holds after the slew limit too (a rotor held up by its rate limit must not
+        // keep the collective above a falling cap): scale every rotor down to it
+        const double sum = al.thrust[0] + al.thrust[1] + al.thrust[2] + al.thrust[3];
+        if (sum > lim && sum > 0.0) {
+            for (double& t : al.thrust) t *= lim / sum;
+            satbits |= proto::ControlSaturation::thrust_limited;
+        }
+        for (int i = 0; i < 4; ++i) thrust_prev_[i] = al.thrust[i];
     }
     double w[4] = {0, 0, 0, 0};
     for (int r2 = 0; r2 < 4; ++r2)

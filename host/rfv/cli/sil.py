@@ -39,8 +39,9 @@ def register(subparsers) -> None:
                       help="as fast as possible, paced by the reader of the port; deterministic for a seed")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (default: the scenario's; 0: until interrupted)")
-    p.add_argument("--xbee", choices=("transparent", "api"), default="transparent",
-                   help="firmware XBee mode; api: the laptop XBee delivers 0x90 receive frames (default transparent)")
+    p.add_argument("--xbee", choices=("transparent", "api", "api-escaped"), default=None,
+                   help="firmware XBee mode (api-escaped: API mode 2); in API modes the laptop XBee delivers 0x90 "
+                        "receive frames (default: api on a real radio profile, transparent on ideal)")
     p.add_argument("--radio", choices=PROFILE_NAMES, default=DEFAULT_RADIO, metavar="PROFILE",
                    help="air link between the XBees: " + ", ".join(PROFILE_NAMES) +
                         f" (default {DEFAULT_RADIO}; docs/sil.md, Radio profiles)")
@@ -49,6 +50,13 @@ def register(subparsers) -> None:
     p.add_argument("--truth", metavar="FILE.csv", help="write the simulated truth (rfv sim's columns, then z gamma ...)")
     p.add_argument("--tickfile", metavar="FILE", help="record every firmware-core call (rfv.firmware.tickfile)")
     p.add_argument("--substeps", type=int, default=1, metavar="N", help="RK4 steps per 2 ms period (default 1)")
+    p.add_argument("--vn-baud", type=int, default=None, metavar="B",
+                   help="the simulated VN-100 was set up and saved at this baud (default: as from the "
+                        "factory, 115200; the firmware finds it and switches it to its ins_baud)")
+    from rfv.sil.injections import INJECTIONS
+    p.add_argument("--inject", action="append", choices=sorted(INJECTIONS), default=[], metavar="FAULT",
+                   help="put a fault on the simulated board (repeatable): " +
+                        "; ".join(f"{k}: {v}" for k, v in sorted(INJECTIONS.items())))
     add_overwrite(p)
     for opt, dest, what in IC_OPTIONS:
         p.add_argument(opt, dest=dest, type=float, default=None, metavar="VALUE",
@@ -69,10 +77,21 @@ def board_config_from_args(args):
         ics[dest] = v
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
+    if args.xbee is None:
+        args.xbee = "transparent" if args.radio == "ideal" else "api"
     if not 0 <= args.seed < 2**32:
         raise RfvError(f"--seed must be 0..{2**32 - 1}, got {args.seed}")
+    from rfv.sil.injections import board_keywords
+
+    faults = board_keywords(getattr(args, "inject", []))
+    firmware = faults.pop("firmware", None)
+    from rfv.sil.sensors.vn100 import Vn100Setup
+
+    # the VN-100 as it comes from the factory (115200 baud): what a first contact meets
+    vn = Vn100Setup.configured(int(args.vn_baud)) if args.vn_baud else Vn100Setup()
     cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
-                          radio=args.radio, tickfile=args.tickfile, block=1 if args.realtime else 25)
+                          radio=args.radio, tickfile=args.tickfile, block=1 if args.realtime else 25,
+                          firmware=firmware, vn_setup=vn, **faults)
     check_initial_state(cfg.s0)
     duration = sc.duration if args.duration is None else args.duration
     if not math.isfinite(duration) or duration < 0:
@@ -154,6 +173,7 @@ def _run(args, cfg, duration, runner, SimBoard, columns, out, out_tmp, truth_tmp
         try:
             sink.close()
             st = board.state()
+            link = board.core_obj.link_state()
             board.close()
         finally:
             if truth_csv is not None:
@@ -163,6 +183,11 @@ def _run(args, cfg, duration, runner, SimBoard, columns, out, out_tmp, truth_tmp
     print(f"rfv sil: firmware: ins_state {st['ins_state']}, {st['telemetry_sent']} telemetry frames, "
           f"{st['ins_crc_errors']} VN-100 CRC errors, {st['encoder_glitches']} encoder glitches, "
           f"{st['tx_drops']} TX drops", file=sys.stderr)
+    if board.fw_config.link_rf_payload:
+        ls = link
+        print(f"rfv sil: link: {ls['samples_taken']} samples taken, {ls['samples_not_sent']} not sent (decimation, "
+              f"now k = {ls['decimation']}), {ls['samples_queued']} queued, {ls['samples_dropped']} dropped at the "
+              f"MCU, in batches of at most {board.fw_config.link_rf_payload} bytes", file=sys.stderr)
     m = board.radio.module
     if m is not None and board.t > 0:
         print(f"rfv sil: radio {args.radio}: {m.packets} RF packets, air busy {100 * m.utilisation(board.t):.1f} %, "

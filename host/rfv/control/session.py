@@ -1,8 +1,8 @@
 """The host side of a closed-loop drive (`rfv drive`): arm with the board's token, stream the
 reference, disarm on every way out.
 
-Sequence: zero-thrust Reference frames every ``REF_PERIOD`` until a ControlStatus arrives (it
-carries the arm token; the board sends one with every Status, once a second); ARM with the token
+Sequence: zero-thrust Reference frames every ``REF_PERIOD`` and an ARM with token 0 (never valid:
+the board refuses it and answers with a ControlStatus carrying the arm token); ARM with the token
 and wait for its Ack; then the trajectory's samples as Reference frames every ``REF_PERIOD``
 (thrust limit: the design's) until it ends; then DISARM (thrust ramps to zero on the board) and
 wait for its Ack. On any exception (Ctrl-C included) DISARM is sent before it propagates; if the
@@ -100,6 +100,7 @@ class DriveSession:
     # -- steps
     def arm(self) -> None:
         n0 = len(self.report.statuses)
+        self.command("ARM", 0)  # token 0 is never valid: the board answers with a ControlStatus
         if not self._wait(lambda: len(self.report.statuses) > n0, STATUS_TIMEOUT):
             raise RfvError(f"no ControlStatus from the board within {STATUS_TIMEOUT:g} s (is it running "
                            "firmware with the control loop, and is the link up?)")

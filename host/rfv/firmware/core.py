@@ -9,7 +9,7 @@
 
 The structs below mirror the header field by field (the header is the source of truth; the
 sizes are checked against it at load time through the library's own static asserts: rfv_config is
-96 bytes, rfv_state 216).
+104 bytes, rfv_state 216, rfv_link_state 32).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from typing import Iterable, Mapping
 
 from rfv.errors import RfvError
 
-API_VERSION = 1
+API_VERSION = 2
 
 
 class Config(ctypes.Structure):
@@ -49,12 +49,30 @@ class Config(ctypes.Structure):
         ("ins_reply_timeout_ms", ctypes.c_uint16),
         ("ins_max_retries", ctypes.c_uint16),
         ("rate_window_max_us", ctypes.c_uint32),
+        ("link_rf_payload", ctypes.c_uint16),
+        ("link_max_decimation", ctypes.c_uint8),
+        ("xbee_tx_status", ctypes.c_uint8),
+        ("link_max_age_ms", ctypes.c_uint16),
+        ("link_probe_ms", ctypes.c_uint16),
     ]
 
     def to_dict(self) -> dict:
         d = {name: getattr(self, name) for name, _ in self._fields_}
         d["mount"] = [float(v) for v in self.mount]
         return d
+
+
+class BoardHealth(ctypes.Structure):
+    """rfv_board_health of core_c_api.h: the board's part of the Health message."""
+
+    _fields_ = [("reset_flags", ctypes.c_uint8), ("fault_kind", ctypes.c_uint8),
+                ("clock_source", ctypes.c_uint8), ("reserved", ctypes.c_uint8),
+                *[(n, ctypes.c_uint32) for n in (
+                    "fault_cfsr", "fault_hfsr", "fault_addr", "fault_pc", "fault_lr", "uart_overruns",
+                    "ring_overflows", "missed_ticks", "dma_errors", "edge_rate_limited")]]
+
+
+assert ctypes.sizeof(BoardHealth) == 44
 
 
 class EdgeCapture(ctypes.Structure):
@@ -119,22 +137,34 @@ class ControlOutputs(ctypes.Structure):
                 for name, v in ((n, getattr(self, n)) for n, _ in self._fields_)}
 
 
-assert ctypes.sizeof(Config) == 96 and ctypes.sizeof(State) == 216 and ctypes.sizeof(ControlOutputs) == 232
+
+class LinkState(ctypes.Structure):
+    """rfv_link_state: the telemetry link's counters (core_c_api.h)."""
+
+    _fields_ = [*[(n, ctypes.c_uint32) for n in (
+        "samples_taken", "samples_not_sent", "samples_queued", "samples_dropped", "samples_sent",
+        "tx_status_ok", "tx_status_failed")],
+        ("queue_bytes", ctypes.c_uint16), ("decimation", ctypes.c_uint8), ("batch_pending", ctypes.c_uint8)]
+
+
+assert ctypes.sizeof(Config) == 104 and ctypes.sizeof(State) == 216 and ctypes.sizeof(LinkState) == 32 and ctypes.sizeof(ControlOutputs) == 232
 
 # Serialisation of rfv_config hashed by the firmware (FNV-1a 32, little-endian, field order).
-CONFIG_STRUCT = struct.Struct("<IHbbff9fIIHBBQfffHBBHHI")
-assert CONFIG_STRUCT.size == 96
+CONFIG_STRUCT = struct.Struct("<IHbbff9fIIHBBQfffHBBHHIHBBHH")
+assert CONFIG_STRUCT.size == 104
 
 
 def config_bytes(cfg: Config | Mapping) -> bytes:
-    """The 96 bytes the firmware hashes, built from the field values (independently of ctypes)."""
+    """The 104 bytes the firmware hashes, built from the field values (independently of ctypes)."""
     d = cfg.to_dict() if isinstance(cfg, Config) else dict(cfg)
     return CONFIG_STRUCT.pack(
         d["period_us"], d["enc_cpr"], d["enc1_dir"], d["enc2_dir"], d["wheel_radius"],
         d["half_track"], *d["mount"], d["ins_baud"], d["radio_baud"], d["ins_rate_div"],
         d["xbee_mode"], d["xbee_samples_per_frame"], d["xbee_dest_addr"], d["contact_threshold"],
         d["contact_hysteresis"], d["max_wheel_rate"], d["contact_debounce"], d["stream_at_boot"],
-        d["reserved"], d["ins_reply_timeout_ms"], d["ins_max_retries"], d["rate_window_max_us"])
+        d["reserved"], d["ins_reply_timeout_ms"], d["ins_max_retries"], d["rate_window_max_us"],
+        d["link_rf_payload"], d["link_max_decimation"], d["xbee_tx_status"], d["link_max_age_ms"],
+        d["link_probe_ms"])
 
 
 def fnv1a32(data: bytes) -> int:
@@ -182,6 +212,10 @@ def load_library(path: Path | None = None) -> ctypes.CDLL:
                                            ctypes.POINTER(ctypes.c_double)]),
         "rfv_control_allocate": (ctypes.c_uint8, [ctypes.POINTER(ctypes.c_double), ctypes.c_double,
                                                   ctypes.POINTER(ctypes.c_double)]),
+        "rfv_core_get_link_state": (None, [P, ctypes.POINTER(LinkState)]),
+        "rfv_core_set_board_health": (None, [P, ctypes.POINTER(BoardHealth)]),
+        "rfv_core_ins_uart_baud": (ctypes.c_uint32, [P]),
+        "rfv_core_take_fault_clear": (ctypes.c_int, [P]),
     }
     for name, (res, args) in sigs.items():
         fn = getattr(lib, name)
@@ -425,6 +459,24 @@ class FirmwareCore:
     def set_control_mode(self, mode: int) -> None:
         """0 sliding mode (default), 1 PD baseline."""
         self._lib.rfv_core_set_control_mode(self._h, int(mode))
+
+    def link_state(self) -> dict:
+        """rfv_link_state: what became of the telemetry samples (see core_c_api.h)."""
+        st = LinkState()
+        self._lib.rfv_core_get_link_state(self._h, ctypes.byref(st))
+        return {name: getattr(st, name) for name, _ in LinkState._fields_}
+    def set_board_health(self, **fields) -> None:
+        """The board's part of the Health message (BoardHealth field names; others stay 0)."""
+        h = BoardHealth(**fields)
+        self._lib.rfv_core_set_board_health(self._h, ctypes.byref(h))
+
+    def ins_uart_baud(self) -> int:
+        """Baud the board must run the VN-100 UART at now (the boot's baud search)."""
+        return int(self._lib.rfv_core_ins_uart_baud(self._h))
+
+    def take_fault_clear(self) -> bool:
+        """True once after CLEAR_FAULT_RECORD (the board then erases its fault record)."""
+        return bool(self._lib.rfv_core_take_fault_clear(self._h))
 
     def state(self) -> dict:
         st = State()

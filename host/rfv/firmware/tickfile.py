@@ -1,7 +1,7 @@
 """Recorded tick inputs: every call a board makes into the firmware core, in order.
 
 A tick file is the exact sequence of C ABI calls (firmware/core/include/rfv/core_c_api.h,
-RFV_CORE_API_VERSION 1) that a board made into one core, with their arguments and the bytes
+RFV_CORE_API_VERSION 2) that a board made into one core, with their arguments and the bytes
 it fed. Replaying it into a fresh core built for any target (the host library
 build/host/librfv_core.so, or the Cortex-M7 image on QEMU mps2-an500, see
 firmware/boards/mps2_an500/tick_runner.cpp) repeats the run: the core reads no clock, so the
@@ -15,14 +15,14 @@ memcpy). Header, 32 bytes then the configuration and the metadata::
     offset size
      0      8   magic  b"RFVTICK\\0"
      8      2   u16 format version (1)
-    10      2   u16 header size H: offset of the first record (32 + 96 + meta length)
+    10      2   u16 header size H: offset of the first record (32 + 104 + meta length)
     12      4   u32 record section length in bytes
     16      4   u32 number of TICK records
     20      4   u32 CRC-32 (zlib/IEEE 802.3) of the record section
-    24      2   u16 configuration length (96 = sizeof(rfv_config))
+    24      2   u16 configuration length (104 = sizeof(rfv_config))
     26      2   u16 metadata length
-    28      4   u32 RFV_CORE_API_VERSION the calls were recorded against (1)
-    32     96   rfv_config, the bytes passed to rfv_core_create (little-endian, as in memory)
+    28      4   u32 RFV_CORE_API_VERSION the calls were recorded against (2)
+    32    104   rfv_config, the bytes passed to rfv_core_create (little-endian, as in memory)
    128      m   metadata: UTF-8 JSON object (scenario, seed, source; ignored by the replayers)
 
 Records follow at offset H, each an opcode byte and its arguments; one record is one call:
@@ -41,6 +41,7 @@ Records follow at offset H, each an opcode byte and its arguments; one record is
     0x06  rfv_core_take_ins_tx(out, max)            u16 max, u16 got (as above)
     0x07  rfv_core_cpu_sample(busy, period)         u32 busy_cycles, u32 period_cycles
     0x08  rfv_core_reset()                          none
+    0x09  rfv_core_set_board_health(health)         44 bytes: rfv_board_health as in memory
 
 A feed longer than 65535 bytes is written as several records (feeding in pieces is the same
 call sequence for the core's queues). The output of a replay is the concatenation of the
@@ -66,8 +67,8 @@ from rfv.errors import RfvError
 
 MAGIC = b"RFVTICK\x00"
 VERSION = 1
-CORE_API_VERSION = 1
-CONFIG_SIZE = 96
+CORE_API_VERSION = 2
+CONFIG_SIZE = 104
 HEADER = struct.Struct("<8sHHIIIHHI")  # 32 bytes, see the module docstring
 assert HEADER.size == 32
 
@@ -79,6 +80,8 @@ OP_TAKE_RADIO_TX = 0x05
 OP_TAKE_INS_TX = 0x06
 OP_CPU_SAMPLE = 0x07
 OP_RESET = 0x08
+OP_BOARD_HEALTH = 0x09
+BOARD_HEALTH_SIZE = 44
 
 GOT_UNKNOWN = 0xFFFF
 MAX_CHUNK = 0xFFFF
@@ -137,7 +140,12 @@ class Reset:
     pass
 
 
-Record = Union[FeedIns, FeedRadio, Poll, Tick, TakeRadioTx, TakeInsTx, CpuSample, Reset]
+@dataclass(frozen=True)
+class BoardHealth:
+    data: bytes  # rfv_board_health, 44 bytes
+
+
+Record = Union[FeedIns, FeedRadio, Poll, Tick, TakeRadioTx, TakeInsTx, CpuSample, Reset, BoardHealth]
 
 
 @dataclass
@@ -155,7 +163,7 @@ class TickFile:
 
 
 def _config_bytes(config) -> bytes:
-    """The 96 rfv_config bytes from bytes or a ctypes structure (anything bytes() accepts)."""
+    """The 104 rfv_config bytes from bytes or a ctypes structure (anything bytes() accepts)."""
     raw = bytes(config)
     if len(raw) != CONFIG_SIZE:
         raise RfvError(f"configuration is {len(raw)} bytes, rfv_config is {CONFIG_SIZE}")
@@ -218,6 +226,11 @@ class TickWriter:
 
     def reset(self) -> None:
         self._body += bytes([OP_RESET])
+
+    def set_board_health(self, data: bytes) -> None:
+        if len(data) != BOARD_HEALTH_SIZE:
+            raise RfvError(f"board health is {BOARD_HEALTH_SIZE} bytes, not {len(data)}")
+        self._body += bytes([OP_BOARD_HEALTH]) + bytes(data)
 
     # -- output ----------------------------------------------------------------------------
     @property
@@ -345,6 +358,10 @@ def _records(body: memoryview, name: str) -> Iterator[Record]:
             yield CpuSample(busy, period)
         elif op == OP_RESET:
             yield Reset()
+        elif op == OP_BOARD_HEALTH:
+            need(BOARD_HEALTH_SIZE)
+            yield BoardHealth(bytes(body[pos : pos + BOARD_HEALTH_SIZE]))
+            pos += BOARD_HEALTH_SIZE
         else:
             raise RfvError(f"{name}: unknown record opcode 0x{op:02x} at offset {pos - 1}")
 
@@ -380,6 +397,8 @@ def _apply_to_writer(w: TickWriter, r: Record) -> None:
         w.cpu_sample(r.busy_cycles, r.period_cycles)
     elif isinstance(r, Reset):
         w.reset()
+    elif isinstance(r, BoardHealth):
+        w.set_board_health(r.data)
     else:  # pragma: no cover - the Record union is closed
         raise TypeError(r)
 
@@ -446,6 +465,15 @@ class RecordingCore:
     def reset(self) -> None:
         self.writer.reset()
         self._core.reset()
+
+    def set_board_health(self, **fields) -> None:
+        import ctypes
+
+        from rfv.firmware.core import BoardHealth as Health
+
+        h = Health(**fields)
+        self.writer.set_board_health(ctypes.string_at(ctypes.addressof(h), BOARD_HEALTH_SIZE))
+        self._core.set_board_health(**fields)
 
     def __getattr__(self, name):
         return getattr(self._core, name)
@@ -546,6 +574,9 @@ def replay_host(tick_file: TickFile | str | Path, cpu_costs=None, library=None,
                     lib.rfv_core_cpu_sample(h, r.busy_cycles, r.period_cycles)
             elif isinstance(r, Reset):
                 lib.rfv_core_reset(h)
+            elif isinstance(r, BoardHealth):
+                bh = fw.BoardHealth.from_buffer_copy(r.data)
+                lib.rfv_core_set_board_health(h, ctypes.byref(bh))
         lib.rfv_core_get_state(h, ctypes.byref(st))
         state = {name: getattr(st, name) for name, _ in fw.State._fields_}
     finally:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import construct as cs
 
-DEFINITION_SHA256 = "d1c9e90bc78b1777c90e349f6de2b1b495f3d9ec4afd4ed77fe84e0700be468b"
+DEFINITION_SHA256 = "149260762524a6dd3a1d9b99d7d31a94da3916d49cddc6b52801db11beb36d73"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -77,6 +77,7 @@ class InsState(enum.IntEnum):
     OK = 1
     NOT_ANSWERING = 2
     CONFIG_REJECTED = 3
+    RATE_EXCEEDS_BAUD = 4
 
 
 class CommandCode(enum.IntEnum):
@@ -89,6 +90,10 @@ class CommandCode(enum.IntEnum):
     ARM = 5
     DISARM = 6
     KILL = 7
+    SAVE_INS_CONFIG = 8
+    INS_RECONFIGURE = 9
+    CLEAR_FAULT_RECORD = 10
+    READ_HEALTH = 11
 
 
 class AckResult(enum.IntEnum):
@@ -139,6 +144,25 @@ class ArmRefusal(enum.IntEnum):
     NOT_DISARMED = 5
 
 
+class FaultKind(enum.IntEnum):
+    """Exception that ended the previous run (the fault record kept across the reset)."""
+
+    NONE = 0
+    HARD_FAULT = 1
+    MEM_MANAGE = 2
+    BUS_FAULT = 3
+    USAGE_FAULT = 4
+    NMI = 5
+    WATCHDOG = 6
+
+
+class ClockSource(enum.IntEnum):
+    """Where the 216 MHz system clock comes from."""
+
+    HSE_PLL = 0
+    HSI_PLL = 1
+
+
 ENUMS = {
     "InsState": InsState,
     "CommandCode": CommandCode,
@@ -147,6 +171,8 @@ ENUMS = {
     "ArmState": ArmState,
     "DisarmCause": DisarmCause,
     "ArmRefusal": ArmRefusal,
+    "FaultKind": FaultKind,
+    "ClockSource": ClockSource,
 }
 
 # bit tables: name -> bit number
@@ -163,6 +189,23 @@ BITS = {
         "force_unreachable": 5,
         "rotor_rate_limited": 6,
         "reference_clamped": 7,
+    },
+    "ResetFlags": {
+        "pin": 0,
+        "power_on": 1,
+        "software": 2,
+        "iwdg": 3,
+        "wwdg": 4,
+        "low_power": 5,
+        "brown_out": 6,
+    },
+    "EncoderHealth": {
+        "enc1_moving": 0,
+        "enc2_moving": 1,
+        "enc1_edges": 2,
+        "enc2_edges": 3,
+        "enc1_edges_missing": 4,
+        "enc2_edges_missing": 5,
     },
     "TelemetryFlags": {
         "ins_fresh": 0,
@@ -553,6 +596,145 @@ MESSAGES: dict[str, MessageSpec] = {
         min_payload=33,
         max_payload=33,
     ),
+    "Health": MessageSpec(
+        name="Health",
+        id=0x05,
+        direction="board_to_host",
+        doc='Once a second (half a second after each Status) and on READ_HEALTH: why the board reset, what it runs on, whether the VN-100 and the encoders were found, and the hardware counters.',
+        fields=(
+            FieldSpec(
+                name="reset_flags", type="u8", offset=0, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits='ResetFlags',
+                doc='reset cause of this boot (RCC_CSR)',
+            ),
+            FieldSpec(
+                name="fault_kind", type="u8", offset=1, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum='FaultKind', bits=None,
+                doc='exception that ended the previous run (NONE: no record)',
+            ),
+            FieldSpec(
+                name="fault_cfsr", type="u32", offset=2, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='SCB CFSR of the fault record (MMFSR, BFSR, UFSR)',
+            ),
+            FieldSpec(
+                name="fault_hfsr", type="u32", offset=6, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='SCB HFSR of the fault record',
+            ),
+            FieldSpec(
+                name="fault_addr", type="u32", offset=10, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='BFAR or MMFAR of the fault record when valid (CFSR BFARVALID / MMARVALID), else 0',
+            ),
+            FieldSpec(
+                name="fault_pc", type="u32", offset=14, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='stacked PC of the faulting code',
+            ),
+            FieldSpec(
+                name="fault_lr", type="u32", offset=18, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='stacked LR of the faulting code',
+            ),
+            FieldSpec(
+                name="clock_source", type="u8", offset=22, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum='ClockSource', bits=None,
+                doc='system clock source',
+            ),
+            FieldSpec(
+                name="vn_found", type="u8", offset=23, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='1 once the VN-100 answered a register read',
+            ),
+            FieldSpec(
+                name="vn_port", type="u8", offset=24, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='VN-100 serial port whose binary output arrives (1 or 2; 0 not known yet)',
+            ),
+            FieldSpec(
+                name="vn_baud", type="u32", offset=25, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='baud at which the VN-100 was found (0 not found)',
+            ),
+            FieldSpec(
+                name="vn_uart_baud", type="u32", offset=29, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='baud the VN-100 UART runs at now',
+            ),
+            FieldSpec(
+                name="vn_model_a", type="u32", offset=33, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='model register (1), characters 1-4, ASCII, first character in the low byte',
+            ),
+            FieldSpec(
+                name="vn_model_b", type="u32", offset=37, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='model register, characters 5-8',
+            ),
+            FieldSpec(
+                name="vn_model_c", type="u32", offset=41, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='model register, characters 9-12',
+            ),
+            FieldSpec(
+                name="encoders", type="u8", offset=45, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits='EncoderHealth',
+                doc='encoder moving / edge timing per wheel',
+            ),
+            FieldSpec(
+                name="uart_overruns", type="u16", offset=46, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='UART receive overruns (ORE), both UARTs (saturating count)',
+            ),
+            FieldSpec(
+                name="ring_overflows", type="u16", offset=48, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='received bytes lost to a full receive ring or core queue',
+            ),
+            FieldSpec(
+                name="missed_ticks", type="u16", offset=50, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='2 ms timer interrupts that came while the previous tick was still pending',
+            ),
+            FieldSpec(
+                name="dma_errors", type="u16", offset=52, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='radio TX DMA transfer errors (each restarted the transfer)',
+            ),
+            FieldSpec(
+                name="edge_rate_limited", type="u16", offset=54, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc="ticks on which an encoder's edge interrupt was rate-limited (fast wheel)",
+            ),
+        ),
+        payload_size=56,
+        frame_size=62,
+        saturation_flag=None,
+        min_payload=56,
+        max_payload=56,
+    ),
     "Command": MessageSpec(
         name="Command",
         id=0x10,
@@ -821,6 +1003,85 @@ MESSAGES: dict[str, MessageSpec] = {
         min_payload=18,
         max_payload=18,
     ),
+    "LinkStatus": MessageSpec(
+        name="LinkStatus",
+        id=0x04,
+        direction="board_to_host",
+        doc="Sent right after Status (about once a second) while the telemetry goes out in TelemetryBatch frames: what became of every telemetry sample since boot, the declared decimation and the XBee's transmit statuses.",
+        fields=(
+            FieldSpec(
+                name="samples_taken", type="u32", offset=0, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='telemetry samples computed while streaming (one per period)',
+            ),
+            FieldSpec(
+                name="samples_not_sent", type="u32", offset=4, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples left out by the declared decimation (only every k-th is sent)',
+            ),
+            FieldSpec(
+                name="samples_queued", type="u32", offset=8, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples in batch frames put in the radio TX queue',
+            ),
+            FieldSpec(
+                name="samples_dropped", type="u32", offset=12, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples in batch frames dropped at the MCU: the radio TX queue was full',
+            ),
+            FieldSpec(
+                name="samples_sent", type="u32", offset=16, size=4, struct_char="I",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='queued samples whose frame left the TX queue for the radio UART',
+            ),
+            FieldSpec(
+                name="tx_status_ok", type="u16", offset=20, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc="XBee 0x8B transmit statuses 'delivered' (saturating count)",
+            ),
+            FieldSpec(
+                name="tx_status_failed", type="u16", offset=22, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='XBee 0x8B transmit statuses with a failure (saturating count)',
+            ),
+            FieldSpec(
+                name="decimation", type="u8", offset=24, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='declared decimation k now (every k-th sample is sent)',
+            ),
+            FieldSpec(
+                name="batch_pending", type="u8", offset=25, size=1, struct_char="B",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='samples in the batch being filled (not yet queued)',
+            ),
+            FieldSpec(
+                name="queue_bytes", type="u16", offset=26, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='bytes waiting in the radio TX queue',
+            ),
+            FieldSpec(
+                name="rf_payload", type="u16", offset=28, size=2, struct_char="H",
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='RF data bytes per packet the batches are sized for (link_rf_payload)',
+            ),
+        ),
+        payload_size=30,
+        frame_size=36,
+        saturation_flag=None,
+        min_payload=30,
+        max_payload=30,
+    ),
 }
 MESSAGES_BY_ID: dict[int, MessageSpec] = {m.id: m for m in MESSAGES.values()}
 
@@ -828,10 +1089,12 @@ TELEMETRY_ID = 0x01
 TELEMETRYBATCH_ID = 0x03
 STATUS_ID = 0x02
 CONTROLSTATUS_ID = 0x06
+HEALTH_ID = 0x05
 COMMAND_ID = 0x10
 ACK_ID = 0x11
 CONFIG_ID = 0x12
 REFERENCE_ID = 0x13
+LINKSTATUS_ID = 0x04
 
 # construct Structs of the payloads, one per message
 STRUCTS: dict[str, cs.Struct] = {
@@ -897,6 +1160,29 @@ STRUCTS: dict[str, cs.Struct] = {
         "pwm3" / cs.Int16ul,
         "pwm4" / cs.Int16ul,
     ),
+    "Health": cs.Struct(
+        "reset_flags" / cs.Int8ul,
+        "fault_kind" / cs.Int8ul,
+        "fault_cfsr" / cs.Int32ul,
+        "fault_hfsr" / cs.Int32ul,
+        "fault_addr" / cs.Int32ul,
+        "fault_pc" / cs.Int32ul,
+        "fault_lr" / cs.Int32ul,
+        "clock_source" / cs.Int8ul,
+        "vn_found" / cs.Int8ul,
+        "vn_port" / cs.Int8ul,
+        "vn_baud" / cs.Int32ul,
+        "vn_uart_baud" / cs.Int32ul,
+        "vn_model_a" / cs.Int32ul,
+        "vn_model_b" / cs.Int32ul,
+        "vn_model_c" / cs.Int32ul,
+        "encoders" / cs.Int8ul,
+        "uart_overruns" / cs.Int16ul,
+        "ring_overflows" / cs.Int16ul,
+        "missed_ticks" / cs.Int16ul,
+        "dma_errors" / cs.Int16ul,
+        "edge_rate_limited" / cs.Int16ul,
+    ),
     "Command": cs.Struct(
         "code" / cs.Int8ul,
         "arg" / cs.Int8ul,
@@ -940,5 +1226,18 @@ STRUCTS: dict[str, cs.Struct] = {
         "alpha" / cs.Int16sl,
         "alpha_dot" / cs.Int16sl,
         "alpha_ddot" / cs.Int16sl,
+    ),
+    "LinkStatus": cs.Struct(
+        "samples_taken" / cs.Int32ul,
+        "samples_not_sent" / cs.Int32ul,
+        "samples_queued" / cs.Int32ul,
+        "samples_dropped" / cs.Int32ul,
+        "samples_sent" / cs.Int32ul,
+        "tx_status_ok" / cs.Int16ul,
+        "tx_status_failed" / cs.Int16ul,
+        "decimation" / cs.Int8ul,
+        "batch_pending" / cs.Int8ul,
+        "queue_bytes" / cs.Int16ul,
+        "rf_payload" / cs.Int16ul,
     ),
 }

@@ -10,7 +10,12 @@
 //   3. latch the newest INS sample; fresh only if at most one period old (else ins_stale++).
 //   4. Eq. 58 (sigma_dot, alpha_dot with gamma), Eq. 61 (yF_dot), Eq. 62 (sigma_dot_odom),
 //      contact flag (ContactDetector).
-//   5. queue one Telemetry frame if streaming; a Status frame every second.
+//   5. queue one Telemetry frame if streaming (or, with link_rf_payload > 0, add the sample to
+//      the TelemetryBatch being filled: LinkBatcher); a Status frame every second (and then
+//      LinkStatus on the batch link).
+// Health: once a second, half a second after each Status, a Health frame (health.cpp): the board's reset cause, fault record,
+// clock source and counters (set_board_health), the VN-100 found (baud, port, model), and per
+// wheel whether the counter moved and whether edge times arrive.
 // Fault handling: a VN-100 that stops answering shows as ins_fault + ins_state NOT_ANSWERING and
 // is reconfigured; encoder glitches are flagged and restart that wheel's rate estimate; a full
 // radio TX queue drops whole frames (tx_drops) and the sequence number still advances so the host
@@ -27,6 +32,7 @@
 #include "rfv/core_c_api.h"
 #include "rfv/encoder.hpp"
 #include "rfv/estimator.hpp"
+#include "rfv/link_batcher.hpp"
 #include "rfv/vn100_config.hpp"
 #include "rfv/vn100_parser.hpp"
 #include "rfv/wheel_rate.hpp"
@@ -49,13 +55,27 @@ public:
     size_t feed_ins(const uint8_t* data, size_t len);
     size_t take_ins_tx(uint8_t* out, size_t max) { return ins_tx_.pop(out, max); }
     size_t feed_radio(const uint8_t* data, size_t len);
-    size_t take_radio_tx(uint8_t* out, size_t max) { return radio_tx_.pop(out, max); }
+    size_t take_radio_tx(uint8_t* out, size_t max) {
+        const size_t n = radio_tx_.pop(out, max);
+        radio_taken_ += n;
+        if (link_.enabled()) link_.on_taken(radio_taken_);
+        return n;
+    }
 
     void poll(uint64_t now_us);
     void tick(uint64_t now_us, uint32_t enc1, uint32_t enc2, const rfv_edge_capture* edges);
     void cpu_sample(uint32_t busy_cycles, uint32_t period_cycles);
 
     void get_state(rfv_state* out) const;
+    void get_link_state(rfv_link_state* out) const;
+    // Board health (Health message): set by the board layer; see core_c_api.h.
+    void set_board_health(const rfv_board_health& h) { board_health_ = h; }
+    uint32_t ins_uart_baud() const { return vn_config_.uart_baud(); }
+    bool take_fault_clear() {
+        const bool c = fault_clear_;
+        fault_clear_ = false;
+        return c;
+    }
     const Config& config() const { return cfg_; }
     const ControlLoop& control() const { return control_; }
     uint32_t control_status_sent() const { return control_status_sent_; }
@@ -71,6 +91,13 @@ private:
     void send_status(uint64_t now_us);
     void send_config();
     void send_control_status(uint64_t now_us);
+    void send_batch_sample(const proto::Telemetry& t);
+    void flush_batch();
+    void emit_batch(const uint8_t* frame, size_t len, size_t samples);
+    void send_link_status();
+    void send_health();
+    proto::AckResult health_command(const proto::Command& cmd, bool* send_health_now);
+    void update_encoder_health(int p, uint32_t raw, const rfv_edge_capture* edge);
 
     Config cfg_;
     Mat3 mount_{};
@@ -86,6 +113,8 @@ private:
     proto::FrameParser host_parser_;
     XbeeRx xbee_rx_;
     proto::XbeePacker packer_;
+    LinkBatcher link_;
+    uint64_t radio_taken_ = 0;  // bytes the board took from radio_tx_ since boot
 
     EncoderChannel enc_[2];
     WheelRateEstimator rate_[2];
@@ -117,6 +146,15 @@ private:
     uint32_t ins_stale_ = 0, ins_rx_overflows_ = 0, encoder_glitches_ = 0;
     uint32_t host_rx_errors_ = 0, commands_ = 0, tx_drops_ = 0, saturations_ = 0, late_ticks_ = 0;
     uint32_t radio_rx_overflows_ = 0;
+
+    // Health (health.cpp): the board's part, and per wheel whether it moved and edge times came
+    rfv_board_health board_health_{};
+    bool fault_clear_ = false;
+    uint8_t enc_health_ = 0;  // EncoderHealth bits
+    bool have_enc_ref_[2] = {false, false};
+    uint32_t enc_first_[2] = {0, 0};    // counter at the first tick
+    rfv_edge_capture enc_edge_[2] = {};  // last edge pair seen
+    uint32_t enc_at_edge_[2] = {0, 0};  // counter when that pair last changed
 
     // CPU load of the current and the last complete status window
     uint64_t cpu_busy_ = 0, cpu_period_ = 0;

@@ -48,12 +48,12 @@ extern "C" {
 #endif
 
 /* Bumped whenever a struct or a function signature of this header changes. */
-#define RFV_CORE_API_VERSION 1
+#define RFV_CORE_API_VERSION 2
 
 /*
- * Configuration: the one struct (C++ side: rfv::Config is this struct). 96 bytes, no padding,
+ * Configuration: the one struct (C++ side: rfv::Config is this struct). 104 bytes, no padding,
  * little-endian on every target. config hash = FNV-1a 32 (offset basis 0x811C9DC5, prime
- * 0x01000193) over these 96 bytes in memory order, i.e. over the fields below serialised
+ * 0x01000193) over these 104 bytes in memory order, i.e. over the fields below serialised
  * little-endian in this order (floats as IEEE-754 binary32 bit patterns, `reserved` included
  * and required to be 0). The hash is reported in Status.config_hash and Config.config_hash.
  */
@@ -65,7 +65,7 @@ typedef struct rfv_config {
     float wheel_radius;           /* R [m] */
     float half_track;             /* L [m], axle midpoint to wheel centre */
     float mount[9];               /* M = C_SB, row-major: r^B = M r^S (sensor axes to body B) */
-    uint32_t ins_baud;            /* VN-100 UART baud (the VN-100 must already be set to it) */
+    uint32_t ins_baud;            /* VN-100 UART baud (the boot finds the sensor at any baud and sets it) */
     uint32_t radio_baud;          /* XBee UART baud */
     uint16_t ins_rate_div;        /* VN-100 binary output rate divisor of its 800 Hz base (1..) */
     uint8_t xbee_mode;            /* 0 = TRANSPARENT (plain frames), 1 = API (0x10 transmit requests),
@@ -82,6 +82,15 @@ typedef struct rfv_config {
     uint16_t ins_max_retries;     /* VN-100: retries of one write before NOT_ANSWERING */
     uint32_t rate_window_max_us;  /* wheel-rate estimator: longest edge window [us]; below
                                      4 counts per window the rate is bounded towards 0 */
+    uint16_t link_rf_payload;     /* 0: one Telemetry frame per period; else TelemetryBatch frames
+                                     of at most this many bytes, one per RF packet (the radio's
+                                     RF data limit: 100 on S2C 802.15.4, 84 on ZigBee unicast) */
+    uint8_t link_max_decimation;  /* batch link: largest declared decimation k (1..16; 1: never) */
+    uint8_t xbee_tx_status;       /* API mode: 1 = requests carry a frame id, 0x8B statuses counted */
+    uint16_t link_max_age_ms;     /* batch link: a batch goes out when its first sample is this old
+                                     [ms], full or not (0: only when full) */
+    uint16_t link_probe_ms;       /* batch link: time with at most one packet queued before the
+                                     link tries k - 1 [ms] */
 } rfv_config;
 
 /* Encoder edge capture, one per wheel, read by the board at the tick.
@@ -131,7 +140,8 @@ typedef struct rfv_state {
     uint32_t config_hash;         /* FNV-1a 32 of the configuration (see rfv_config) */
     uint16_t cpu_load_e4;         /* mean busy fraction of the last second x 1e4 (from cpu_sample) */
     uint16_t cpu_load_max_e4;     /* worst single tick of the last second x 1e4 */
-    uint8_t ins_state;            /* InsState: 0 CONFIGURING, 1 OK, 2 NOT_ANSWERING, 3 CONFIG_REJECTED */
+    uint8_t ins_state;            /* InsState: 0 CONFIGURING, 1 OK, 2 NOT_ANSWERING, 3 CONFIG_REJECTED,
+                                     4 RATE_EXCEEDS_BAUD */
     uint8_t streaming;            /* 1 while telemetry is streaming */
     uint8_t flags;                /* TelemetryFlags bits of the last telemetry computation */
     uint8_t ins_config_step;      /* index of the VN-100 register write in progress */
@@ -150,7 +160,7 @@ RFV_API void rfv_config_default(rfv_config* out);
  * (e.g. "enc1_dir must be +1 or -1"). */
 RFV_API const char* rfv_config_check(const rfv_config* cfg);
 
-/* FNV-1a 32 over the 96 configuration bytes (see rfv_config). */
+/* FNV-1a 32 over the 104 configuration bytes (see rfv_config). */
 RFV_API uint32_t rfv_config_hash(const rfv_config* cfg);
 
 /* A new core in its boot state with a copy of *cfg (NULL: the default configuration).
@@ -240,6 +250,53 @@ RFV_API void rfv_control_flat_inputs(const double in[8], double FzB, double out[
 /* The firmware's allocation: wrench = [FzB, MxB, MyB, MzB], collective cap [N] -> out = four rotor
  * thrusts [N]; returns the ControlSaturation bits. */
 RFV_API uint8_t rfv_control_allocate(const double wrench[4], double thrust_cap, double out[4]);
+
+/* The telemetry link's counters (the LinkStatus message's figures, unsaturated): every sample
+ * of a streaming tick is taken, then not sent (declared decimation), or queued in a batch frame
+ * in the radio TX queue, or dropped with its frame at the MCU (queue full); a queued sample is
+ * sent when its frame has left the queue. All zero unless link_rf_payload > 0 (tx statuses:
+ * also in API mode with xbee_tx_status). 32 bytes, no padding. */
+typedef struct rfv_link_state {
+    uint32_t samples_taken, samples_not_sent, samples_queued, samples_dropped, samples_sent;
+    uint32_t tx_status_ok;        /* 0x8B transmit statuses "delivered" received from the XBee */
+    uint32_t tx_status_failed;    /* 0x8B transmit statuses with a failure */
+    uint16_t queue_bytes;         /* bytes in the radio TX queue */
+    uint8_t decimation;           /* declared decimation k now */
+    uint8_t batch_pending;        /* samples in the batch being filled */
+} rfv_link_state;
+
+RFV_API void rfv_core_get_link_state(const rfv_core* core, rfv_link_state* out);
+/*
+ * Board health: what only the board layer knows, reported in the Health message (protocol
+ * id 0x05, sent once a second between two Status frames). The board sets it whenever a value changes (the NUCLEO once
+ * at boot for the reset cause, fault record and clock source, then its counters each tick);
+ * counters are totals since boot, the core saturates them to 16 bits in the message.
+ * 44 bytes, no padding.
+ */
+typedef struct rfv_board_health {
+    uint8_t reset_flags;        /* ResetFlags bits (RCC_CSR of this boot) */
+    uint8_t fault_kind;         /* FaultKind of the fault record kept across the reset (0 none) */
+    uint8_t clock_source;       /* ClockSource: 0 HSE through the PLL, 1 HSI (HSE failed) */
+    uint8_t reserved;           /* 0 */
+    uint32_t fault_cfsr, fault_hfsr, fault_addr, fault_pc, fault_lr; /* the fault record */
+    uint32_t uart_overruns;     /* UART receive overruns, both UARTs */
+    uint32_t ring_overflows;    /* bytes lost to a full receive ring (the core adds its own queues') */
+    uint32_t missed_ticks;      /* timer interrupts while a tick was still pending */
+    uint32_t dma_errors;        /* radio TX DMA transfer errors (restarted) */
+    uint32_t edge_rate_limited; /* ticks with an encoder's edge interrupt rate-limited */
+} rfv_board_health;
+
+/* Sets the board's part of the Health message (copied). */
+RFV_API void rfv_core_set_board_health(rfv_core* core, const rfv_board_health* health);
+
+/* Baud the board must run the VN-100 UART at now: the VN-100 boot searches the sensor at each
+ * of its baud rates and then switches it to config.ins_baud. A board applies a change before it
+ * feeds more bytes; bytes received at the old baud may be garbage and are parsed as such. */
+RFV_API uint32_t rfv_core_ins_uart_baud(const rfv_core* core);
+
+/* Clears the fault record the board passed (CLEAR_FAULT_RECORD): returns 1 once, at the
+ * first call after the command, so the board can erase its no-init copy; else 0. */
+RFV_API int rfv_core_take_fault_clear(rfv_core* core);
 
 #ifdef __cplusplus
 }
