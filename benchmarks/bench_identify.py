@@ -30,6 +30,7 @@ def test_bench_identify(tmp_path, jobs):
     truth = load_params("set1")
     rows = []
     worst = {}
+    failures = []
     for seed in SEEDS:
         cap = make_capture(tmp_path / f"yk_{seed}.bin", seed, 60.0, **YAW_KICK)
         start, _ = start_params(seed)
@@ -43,9 +44,11 @@ def test_bench_identify(tmp_path, jobs):
         rows.append((seed, load, wall, cpu, r.iterations, errs, z, r.not_identifiable))
         for k in r.fitted:
             worst[k] = max(worst.get(k, 0.0), abs(errs[k]))
-            assert abs(errs[k]) < (0.02 if k in ("Iy", "Iz", "h") else 0.05), (seed, k, errs[k])
-            assert abs(z[k]) <= 3.0, (seed, k, z[k])
-        assert {"Ix", "Iy", "Iz", "h", "mu_rr", "mu_visc"} <= set(r.fitted)
+            if abs(errs[k]) >= (0.02 if k in ("Iy", "Iz", "h") else 0.05) or abs(z[k]) > 3.0:
+                failures.append(f"seed {seed}: {k} error {100 * errs[k]:+.3f} % (z {z[k]:+.2f})")
+        missing = {"Ix", "Iy", "Iz", "h", "mu_rr", "mu_visc"} - set(r.fitted)
+        if missing:
+            failures.append(f"seed {seed}: not identified: {', '.join(sorted(missing))} ({r.reasons})")
     print(f"\nbench_identify: 60 s of yaw-kick per seed, {sum(s.duration for s in segs):.1f} s used; "
           f"start 30-50 % off; jobs {jobs}; {os.cpu_count()} cores")
     for seed, load, wall, cpu, it, errs, z, ni in rows:
@@ -55,3 +58,4 @@ def test_bench_identify(tmp_path, jobs):
     print("  worst |error| over the seeds: " + ", ".join(f"{k} {100 * v:.3f} %" for k, v in worst.items()))
     print(f"  wall time per 60 s of data: median {sorted(r[2] for r in rows)[len(rows) // 2]:.1f} s "
           f"(target <= 60 s), CPU {sorted(r[3] for r in rows)[len(rows) // 2]:.1f} s")
+    assert not failures, failures

@@ -60,13 +60,19 @@ PRIOR_SD = 0.5  # prior of a not-identifiable parameter: start value, standard d
 
 
 def _noise_from_data(seg: Segment) -> dict:
-    """Per-signal white-noise level from second differences (std(d2 x) / sqrt(6) for white noise
-    on a smooth signal), floored so a noiseless signal still has a finite weight."""
+    """Per-signal noise level: from second differences (1.4826 MAD(d2) / sqrt(6) for white noise
+    on a smooth signal), and for a quantised signal (encoder angles: many repeated samples) at
+    least its quantisation noise q / sqrt(12), q its smallest step; floored so a noiseless signal
+    still has a finite weight."""
     out = {}
     for s in SIGNALS:
         x = seg.meas[s][seg.fresh] if s in INS_SIGNALS else seg.meas[s]
         d2 = np.diff(x, 2)
         v = float(np.median(np.abs(d2 - np.median(d2))) * 1.4826 / math.sqrt(6.0)) if len(d2) else 0.0
+        d = np.diff(x)
+        nz = np.abs(d[d != 0.0])
+        if len(d) and len(nz) and np.mean(d == 0.0) > 0.05:
+            v = max(v, float(np.percentile(nz, 5)) / math.sqrt(12.0))
         out[s] = max(v, 1e-6)
     return out
 
