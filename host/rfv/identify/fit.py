@@ -56,6 +56,8 @@ MAX_ITER = 25  # ... at the final stage
 FINAL_TOL = 1e-7  # relative cost decrease at which the final stage stops (far below 1/n)
 _NEG_OK = ("h",)  # parameters that may be negative (h < 0: G below the axle)
 _ZERO_OK = ("mu_rr", "mu_visc", "CD")  # may be zero (the effect switched off)
+BOX = 4.0  # a fitted parameter stays within a factor BOX of its start value
+MAX_DELAY_S = 0.02  # [s] largest INS latency considered
 PRIOR_SD = 0.5  # prior of a not-identifiable parameter: start value, standard deviation 50 % of it
 
 
@@ -288,7 +290,11 @@ class _Problem:
         pw = np.zeros(n_g) if prior_w is None else np.asarray(prior_w, float)
         x_start = np.append(np.sign([getattr(self.start, k) for k in keys]), 0.0)
         prior = lambda xx: float(pw @ (xx - x_start) ** 2)  # noqa: E731
-        lo = np.array([-np.inf if k in _NEG_OK else (0.0 if k in _ZERO_OK else 1e-6) for k in keys] + [-np.inf])
+        # each parameter stays within BOX of its start value (sign kept), the delay within 0..MAX_DELAY_S
+        st = np.sign([getattr(self.start, k) for k in keys])
+        lo = np.array([(0.0 if k in _ZERO_OK else 1.0 / BOX) if sg >= 0 else -BOX for k, sg in zip(keys, st)]
+                      + [0.0])
+        hi = np.array([BOX if sg >= 0 else -1.0 / BOX for sg in st] + [MAX_DELAY_S / DELAY_SCALE])
         lam = 1e-3
         res = self.evaluate(keys, scale, x, ics, horizon, True)
         if any(r is None for r in res):
@@ -303,11 +309,11 @@ class _Problem:
             d[d <= 0] = 1.0
             improved = False
             for _ in range(10):
-                step = _bounded_step(A + lam * np.diag(d), g, x, lo)
+                step = _bounded_step(A + lam * np.diag(d), g, x, lo, hi)
                 if step is None:
                     lam *= 10.0
                     continue
-                xn = np.maximum(x + step[:n_g], lo)
+                xn = np.clip(x + step[:n_g], lo, hi)
                 icn = [ic + step[n_g + N_IC * i:n_g + N_IC * (i + 1)] * IC_SCALE for i, ic in enumerate(ics)]
                 trial = self.evaluate(keys, scale, xn, icn, horizon, False)
                 if all(t is not None for t in trial):
@@ -381,26 +387,29 @@ class _Problem:
         return keys, scale, x, ics, rss, n, A
 
 
-def _bounded_step(M: np.ndarray, g: np.ndarray, x: np.ndarray, lo: np.ndarray):
-    """Solve M step = -g with the global unknowns that would cross their lower bound held on it
-    (an active set: those are removed from the system and step to the bound exactly), so that a
-    parameter the data push to zero does not distort the other components of the step."""
+def _bounded_step(M: np.ndarray, g: np.ndarray, x: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """Solve M step = -g with the global unknowns that would leave [lo, hi] held on the bound
+    they cross (an active set: those are removed from the system and step to the bound exactly),
+    so that a parameter the data push to a bound does not distort the other components."""
     n_g = len(x)
     fixed = np.zeros(len(g), bool)
+    target = np.zeros(n_g)
     for _ in range(n_g + 1):
         step = np.zeros(len(g))
         fixed_g = np.flatnonzero(fixed[:n_g])
-        step[fixed_g] = lo[fixed_g] - x[fixed_g]
+        step[fixed_g] = target[fixed_g] - x[fixed_g]
         free = ~fixed
         rhs = -g[free] - M[np.ix_(free, fixed)] @ step[fixed]
         try:
             step[free] = np.linalg.solve(M[np.ix_(free, free)], rhs)
         except np.linalg.LinAlgError:
             return None
-        cross = (x + step[:n_g] < lo) & ~fixed[:n_g]
-        if not cross.any():
+        xn = x + step[:n_g]
+        low, high = (xn < lo) & ~fixed[:n_g], (xn > hi) & ~fixed[:n_g]
+        if not (low.any() or high.any()):
             return step
-        fixed[:n_g] |= cross
+        target[low], target[high] = lo[low], hi[high]
+        fixed[:n_g] |= low | high
     return step
 
 
