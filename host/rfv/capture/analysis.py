@@ -17,7 +17,8 @@ MIN_BYTES_FOR_BAUD_CHECK = 256
 
 
 def wrong_baud_hint(nbytes: int, baud) -> str:
-    from rfv.live.window import wrong_baud_message
+    from rfv.transport.wrong_baud import wrong_baud_message
+
     try:
         baud = int(baud)
     except (TypeError, ValueError):

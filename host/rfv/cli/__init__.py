@@ -17,17 +17,31 @@ from rfv import __version__
 from rfv.errors import RfvError
 
 
-def build_parser() -> argparse.ArgumentParser:
+def command_names() -> list[str]:
+    """The subcommand modules of this package, sorted."""
+    return sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))
+
+
+def _named_command(argv: list[str] | None, names: list[str]) -> str | None:
+    """The command `argv` runs, if its first argument names one (start-up: only that
+    command's module is imported; `rfv --help` and a mistyped command import them all)."""
+    args = sys.argv[1:] if argv is None else argv
+    if args and args[0] in names:
+        return args[0]
+    return None
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rfv",
         description="Telemetry, capture, model and simulated board for the rolling-flying vehicle.",
     )
     parser.add_argument("--version", action="version", version=f"rfv {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{__name__}.{info.name}")
+    names = command_names()
+    wanted = _named_command(argv, names)
+    for name in names if wanted is None else [wanted]:
+        module = importlib.import_module(f"{__name__}.{name}")
         register = getattr(module, "register", None)
         if register is not None:
             register(sub)
@@ -35,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

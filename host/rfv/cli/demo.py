@@ -26,8 +26,12 @@ HEADLESS_S = 10.0
 
 
 def register(subparsers) -> None:
+    from rfv.cli.record import positive_seconds
+
     p = subparsers.add_parser("demo", help="simulated board + live window, no hardware (headless: capture, "
                                            "validation report and screenshot)", description=__doc__.splitlines()[0])
+    p.add_argument("--duration", type=positive_seconds, metavar="S",
+                   help=f"close the window after S seconds (default: when closed; {HEADLESS_S:g} s without a display)")
     p.set_defaults(func=run)
 
 
@@ -58,9 +62,13 @@ def _start_board(duration: float | None) -> tuple[subprocess.Popen, str]:
 
 
 def run(args) -> int:
+    from rfv.live.qt_check import check_qt
+
     headless = not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and sys.platform.startswith("linux")
     if headless:
         os.environ["QT_QPA_PLATFORM"] = "offscreen"
+    check_qt("rfv demo")  # before the board starts: a missing library is one line, nothing left running
+    duration = args.duration if args.duration is not None else (HEADLESS_S if headless else None)
     import serial
 
     from rfv.capture import CaptureWriter
@@ -69,7 +77,7 @@ def run(args) -> int:
     from rfv.validate.report import write_report
 
     out = _out_dir()
-    proc, path = _start_board(HEADLESS_S + 1.0 if headless else None)
+    proc, path = _start_board(None if duration is None else duration + 1.0)
     print(f"rfv demo: simulated board (scenario yaw-kick, set1, real time) on {path}", flush=True)
     capture = out / "demo.mcap"
     shot = out / "live_window.png"
@@ -79,7 +87,7 @@ def run(args) -> int:
         writer = CaptureWriter(str(capture), metadata={"port": path, "baud": "230400", "source": "rfv demo"})
         try:
             window = run_live(port, window_s=10.0, recorder=writer, title=f"rfv demo: simulated board on {path}",
-                              duration=HEADLESS_S if headless else None, screenshot=str(shot))
+                              duration=duration, screenshot=str(shot))
         finally:
             port.close()
             writer.close()

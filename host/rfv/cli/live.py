@@ -2,22 +2,10 @@
 
 from __future__ import annotations
 
-import os
-import sys
-
 from rfv.errors import RfvError
 from rfv.transport import DEFAULT_BAUD, ReconnectingPort, baud_rate
 
 HELP = "live plots of a telemetry link (sigma, alpha, wheel angles, rates, link health)"
-
-
-def require_display() -> None:
-    """RfvError unless Qt can open a window here (a display, or QT_QPA_PLATFORM set)."""
-    if os.environ.get("QT_QPA_PLATFORM") or sys.platform in ("win32", "darwin"):
-        return
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise RfvError("no display to open a window on (set DISPLAY, or QT_QPA_PLATFORM="
-                       "offscreen with --duration/--screenshot; `rfv record` needs no display)")
 
 
 def register(subparsers) -> None:
@@ -41,12 +29,14 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from rfv.live.qt_check import check_qt
+
+    if args.record and not args.record.endswith(".mcap"):
+        raise RfvError(f"--record {args.record} must end in .mcap")
+    check_qt("rfv live")  # before the port is opened: a missing library is one line
     from rfv.capture import CaptureWriter
     from rfv.live import run_live
 
-    require_display()
-    if args.record and not args.record.endswith(".mcap"):
-        raise RfvError(f"--record {args.record} must end in .mcap")
     writer = None
     pending: list = []
 

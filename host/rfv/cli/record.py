@@ -45,7 +45,7 @@ class _Stop(Exception):
 
 def run(args) -> int:
     from rfv.capture import CaptureWriter
-    from rfv.live.window import WRONG_BAUD_BYTES, wrong_baud_message
+    from rfv.transport.wrong_baud import WRONG_BAUD_BYTES, wrong_baud_message
     from rfv.protocol.stream import StreamDecoder
 
     if not args.output.endswith(".mcap"):

@@ -56,10 +56,11 @@ def run(args) -> int:
         print(f"wrote {written} bytes ({len(cap.raw.t_ns)} reads, {cap.duration_s:.2f} s "
               f"recorded) to {args.to_port} in {took:.2f} s")
         return 1 if cap.state == "truncated" else 0
-    from rfv.cli.live import require_display
+    from rfv.live.qt_check import check_qt
+
+    check_qt("rfv replay (without --to-port)")
     from rfv.live import run_live
 
-    require_display()
     window = run_live(ReplaySource(cap.raw, args.speed), window_s=args.window,
                       title=f"rfv replay {args.capture}", close_at_end=args.exit_at_end,
                       screenshot=args.screenshot)

@@ -8,6 +8,8 @@ per-sample happens on the GUI thread, so the window keeps up with 500 frames/s.
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
 import threading
 import time
@@ -24,6 +26,7 @@ from rfv.live.curve import FastCurve, PlotLayer
 from rfv.live.ring import SampleRing
 from rfv.protocol import generated
 from rfv.protocol.stream import StreamDecoder
+from rfv.transport.wrong_baud import WRONG_BAUD_BYTES, wrong_baud_message
 
 #: Ring buffer columns (SI units, radians): board time, then the plotted fields and flags.
 COLUMNS = ["t_board", "sigma", "alpha", "theta1", "theta2", "wx", "wy", "wz", "sigma_dot",
@@ -68,15 +71,6 @@ BATCH_S = 0.03
 
 #: Initial window size [px]: a laptop screen's worth (the benchmark measures this size).
 DEFAULT_SIZE = (1280, 800)
-
-#: Bytes without a single valid frame after which the link is reported as a wrong baud rate.
-WRONG_BAUD_BYTES = 4096
-
-
-def wrong_baud_message(nbytes: int, baud: int | None) -> str:
-    others = [b for b in (230400, 115200, 460800, 921600, 57600) if b != baud]
-    return (f"no valid frames in {nbytes} bytes: wrong baud rate? try --baud "
-            + " or --baud ".join(str(b) for b in others[:3]))
 
 
 def _title_html(spec: PlotSpec) -> str:
@@ -589,6 +583,24 @@ def open_live_window(source, **kwargs) -> LiveWindow:
     return window
 
 
+@contextlib.contextmanager
+def _close_on_signals(window: LiveWindow):
+    """Ctrl-C (SIGINT) and SIGTERM close the window like its close button (the capture is
+    finished, the screenshot written, the command's summary printed). Python runs the handler
+    at the next redraw timer, so it takes effect within one redraw."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    for sig in old:
+        signal.signal(sig, lambda *_: window.close())
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
 def run_live(source, *, duration: float | None = None, screenshot: str | None = None,
              **kwargs) -> LiveWindow:
     """Open a LiveWindow on `source` and run the Qt event loop until the window is closed,
@@ -610,7 +622,8 @@ def run_live(source, *, duration: float | None = None, screenshot: str | None = 
             window.save_screenshot(screenshot)
             _orig(event)
         window.closeEvent = close_with_shot
-    app.exec()
+    with _close_on_signals(window):
+        app.exec()
     window.stop()
     if window.error is not None:
         if isinstance(window.error, RfvError):
