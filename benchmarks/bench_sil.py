@@ -1,5 +1,5 @@
-"""Speed of the simulated board: the lockstep real-time factor (simulated s per wall s; issue 6
-asks for >= 50x) against the real-time mode measured in the same run (whose factor is 1 when it
+"""Speed of the simulated board: the lockstep real-time factor (simulated s per wall s; the
+requirement is >= 50x) against the real-time mode measured in the same run (whose factor is 1 when it
 holds its 2 ms period), plus the real-time jitter.
 
 Measured in the same run: real time (3 s, the baseline), lockstep in process (the block path:
@@ -20,13 +20,11 @@ import time
 import pytest
 
 from rfv.sil import runner, scenarios
-from rfv.sil.board import BoardConfig, SimBoard
+from rfv.sil.board import SimBoard
 
 
 def _board(**kw):
-    sc = scenarios.get("yaw-kick")
-    p = scenarios.params_for(sc, None)
-    return SimBoard(BoardConfig(params=p, s0=sc.s0(), seed=1, scenario="yaw-kick", **kw))
+    return SimBoard(scenarios.get("yaw-kick").board_config(seed=1, **kw))
 
 
 def _factors(duration=4.0, repeats=3, tick_by_tick=False, **kw):

@@ -1,5 +1,5 @@
 /*
- * C ABI of the RFV firmware core (owner: firmware, engineer 3).
+ * C ABI of the RFV firmware core.
  *
  * The same portable C++ core runs on the NUCLEO-F767ZI (firmware/boards/nucleo_f767zi), on the
  * emulated Cortex-M7 (firmware/boards/mps2_an500) and on the host as build/host/librfv_core.so
@@ -28,7 +28,7 @@
  * and in between, as often as convenient: feed_*(), poll(now_us), take_*().
  *
  * Units are SI (m, s, rad, rad/s) unless a name says otherwise (_us, _ns, _ms: micro/nano/milli
- * seconds). Frames and signs: ../shared/spec/conventions.md and the attitude/sensor contract
+ * seconds). Frames and signs: docs/conventions.md and the attitude/sensor contract
  * (VN-100 yaw/pitch/roll of its axes S relative to NED; r^B = M r^S; T = ENU<-NED).
  */
 #ifndef RFV_CORE_C_API_H
