@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from rfv.errors import RfvError
 from rfv.transport import DEFAULT_BAUD, ReconnectingPort, baud_rate
 
@@ -25,6 +27,9 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=positive_seconds, metavar="S",
                    help="close the window after S seconds")
     p.add_argument("--screenshot", metavar="PNG", help="save the window as PNG when it closes")
+    p.add_argument("--foxglove", nargs="?", const="127.0.0.1:8765", metavar="HOST:PORT",
+                   help="also serve the decoded link to Foxglove over WebSocket (default "
+                        "127.0.0.1:8765: this machine only; see `rfv bridge` for no window)")
     p.set_defaults(func=run)
 
 
@@ -37,26 +42,40 @@ def run(args) -> int:
     from rfv.capture import CaptureWriter
     from rfv.live import run_live
 
-    writer = None
+    writer = fox = sink = None
     pending: list = []
 
     def on_event(event):
-        (pending.append if writer is None else writer.write_event)(event)
+        (pending.append if sink is None else sink.write_event)(event)
 
-    port = ReconnectingPort(args.port, args.baud, on_event=on_event)
+    if args.foxglove is not None:
+        from rfv.live.foxglove_server import FoxgloveSink, listen_address
+        fox = FoxgloveSink(*listen_address(args.foxglove))
+        print(f"rfv live: serving Foxglove on {fox.url}", file=sys.stderr, flush=True)
+    try:
+        port = ReconnectingPort(args.port, args.baud, on_event=on_event)
+    except BaseException:
+        if fox is not None:
+            fox.close()
+        raise
     try:
         if args.record:
             writer = CaptureWriter(args.record, overwrite=args.overwrite,
                                    metadata={"port": args.port, "baud": args.baud})
+        if writer is not None or fox is not None:
+            from rfv.live.foxglove_server import Fanout
+            sink = Fanout(writer, fox)
             for event in pending:
-                writer.write_event(event)
-        window = run_live(port, window_s=args.window, recorder=writer,
+                sink.write_event(event)
+        window = run_live(port, window_s=args.window, recorder=sink,
                           title=f"rfv live {args.port} @ {args.baud}",
                           duration=args.duration, screenshot=args.screenshot)
     finally:
         port.close()
         if writer is not None:
             writer.close()
+        if fox is not None:
+            fox.close()
     d = window.decoder
     print(f"{window.bytes_received} bytes: {d.frames} frames, {d.crc_failures} CRC failures, "
           f"{d.seq_gaps} frames lost" + (f" -> {args.record}" if args.record else ""))

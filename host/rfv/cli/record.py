@@ -39,10 +39,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-class _Stop(Exception):
-    pass
-
-
 def run(args) -> int:
     from rfv.capture import CaptureWriter
     from rfv.transport.wrong_baud import WRONG_BAUD_BYTES, wrong_baud_message
@@ -75,9 +71,14 @@ def run(args) -> int:
     for event in pending:
         writer.write_event(event)
 
-    def on_term(signum, frame):
-        raise _Stop()
-    old_term = signal.signal(signal.SIGTERM, on_term)
+    # SIGTERM and Ctrl-C end the loop after the read in progress has been recorded and
+    # decoded (an exception raised from the handler could land between the two)
+    signalled: list[int] = []
+
+    def on_signal(signum, frame):
+        signalled.append(signum)
+    old_term = signal.signal(signal.SIGTERM, on_signal)
+    old_int = signal.signal(signal.SIGINT, on_signal)
     decoder = StreamDecoder()
     start = time.monotonic()
     last_line = start
@@ -86,7 +87,7 @@ def run(args) -> int:
     show = sys.stderr.isatty() and not args.quiet
     try:
         try:
-            while args.duration is None or time.monotonic() - start < args.duration:
+            while (args.duration is None or time.monotonic() - start < args.duration) and not signalled:
                 data = port.read()
                 if data:
                     t_ns = port.receive_ns
@@ -105,7 +106,9 @@ def run(args) -> int:
                     print(f"\r{now - start:7.1f} s  {port.bytes_received} bytes  "
                           f"{decoder.frames} frames  {decoder.crc_failures} CRC failures  "
                           f"{decoder.seq_gaps} lost", end="", file=sys.stderr)
-        except (KeyboardInterrupt, _Stop):
+        except KeyboardInterrupt:
+            stopped_by = "signal"
+        if signalled:
             stopped_by = "signal"
         port.close()
         writer.close()
@@ -114,6 +117,7 @@ def run(args) -> int:
         raise
     finally:
         signal.signal(signal.SIGTERM, old_term)
+        signal.signal(signal.SIGINT, old_int)
         if show:
             print(file=sys.stderr)
     elapsed = time.monotonic() - start

@@ -22,7 +22,7 @@ def register(subparsers) -> None:
     from rfv.sil.scenarios import SCENARIOS
 
     p = subparsers.add_parser("sil", help="run the simulated board onto a pseudo-terminal (or a file)",
-                              description=__doc__.splitlines()[0])
+                              description=" ".join(__doc__.split("\n\n")[0].split()))
     p.add_argument("--scenario", default="yaw-kick", choices=sorted(SCENARIOS),
                    help="what the vehicle does (default yaw-kick): " +
                         "; ".join(f"{n}: {s.doc}" for n, s in sorted(SCENARIOS.items())))
@@ -45,6 +45,8 @@ def register(subparsers) -> None:
     for opt, dest, what in IC_OPTIONS:
         p.add_argument(opt, dest=dest, type=float, default=None, metavar="VALUE",
                        help=f"initial {what} (default: the scenario's)")
+    from rfv.cli import _faults
+    _faults.add_options(p)
     p.set_defaults(func=run)
 
 
@@ -60,8 +62,9 @@ def board_config_from_args(args):
         ics[dest] = v
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
+    from rfv.cli import _faults
     cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
-                          tickfile=args.tickfile, block=1 if args.realtime else 25)
+                          tickfile=args.tickfile, block=1 if args.realtime else 25, **_faults.board_fields(args))
     duration = sc.duration if args.duration is None else args.duration
     if not math.isfinite(duration) or duration < 0:
         raise RfvError(f"--duration must be >= 0 s, got {duration}")

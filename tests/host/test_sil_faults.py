@@ -1,0 +1,121 @@
+"""Each fault option of `rfv sil` shows in the decoded stream: counted by the firmware (Status),
+flagged in the telemetry, or seen by the decoder (CRC failures, sequence gaps, restarts)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hostsupport import REPO, RFV_MAIN, rfv_env
+from rfv.protocol.bulk import decode_bytes
+
+DURATION = 2.0  # s of board time per run
+RUNS = {
+    "none": [],
+    "vn_crc_window": ["--vn-crc-errors", "0.5:0.7"],
+    "vn_crc_rate": ["--vn-crc-error-rate", "0.1"],
+    "vn_silent": ["--vn-silent", "0.5:0.8"],
+    "glitch": ["--encoder-glitch", "1:0.8:400"],
+    "spike": ["--encoder-spike", "2:0.8:400"],
+    "radio_loss": ["--radio-loss", "0.5:0.7"],
+    "byte_loss": ["--byte-loss", "0.002"],
+    "corruption": ["--byte-corruption", "0.002"],
+    "reset": ["--reset", "1.0"],
+}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Every run above, two at a time (lockstep, seed 0, to a file), decoded."""
+    tmp = tmp_path_factory.mktemp("sil_faults")
+    out = {}
+    names = list(RUNS)
+    for k in range(0, len(names), 2):
+        procs = {}
+        for name in names[k:k + 2]:
+            path = tmp / f"{name}.bin"
+            procs[name] = (path, subprocess.Popen(
+                [sys.executable, "-c", RFV_MAIN, "sil", "--lockstep", "--duration", str(DURATION),
+                 "--out", str(path), *RUNS[name]], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                text=True, env=rfv_env(), cwd=REPO))
+        for name, (path, proc) in procs.items():
+            _, err = proc.communicate(timeout=300)
+            assert proc.returncode == 0, (name, err)
+            out[name] = decode_bytes(path.read_bytes())
+    return out
+
+
+def last_status(res, field: str) -> int:
+    return int(res.status[-1][field])
+
+
+def stale(res) -> int:
+    return int((res.telemetry["ins_fresh"] == 0).sum())
+
+
+def test_clean_run_has_no_fault(runs):
+    r = runs["none"]
+    assert len(r.telemetry) == 1000 and r.crc_failures == 0 and r.seq_gaps == 0 and r.restarts == 0
+    assert last_status(r, "ins_crc_errors") == 0 and last_status(r, "encoder_glitches") == 0
+
+
+def test_vn_crc_error_window_is_counted(runs):
+    # 0.2 s of the VN-100's 800 Hz binary output (rate divisor 1 of its 800 Hz base)
+    assert last_status(runs["vn_crc_window"], "ins_crc_errors") == 160
+
+
+def test_vn_crc_error_rate_is_counted(runs):
+    # 10 % of 1600 packets: 160, binomial standard deviation 12
+    assert 110 <= last_status(runs["vn_crc_rate"], "ins_crc_errors") <= 210
+
+
+def test_vn_silence_is_flagged_stale(runs):
+    r, clean = runs["vn_silent"], runs["none"]
+    # 0.3 s = 150 telemetry periods without a fresh INS sample (a period or two at the edges)
+    assert 148 <= stale(r) - stale(clean) <= 153
+    t = r.telemetry["t_board"][(r.telemetry["ins_fresh"] == 0) & (r.telemetry["t_board"] > 0.1)]
+    assert t.min() >= 0.5 and t.max() <= 0.81  # after the boot's first samples: the window only
+    assert last_status(r, "ins_stale") - last_status(clean, "ins_stale") >= 148
+
+
+@pytest.mark.parametrize("name", ["glitch", "spike"])
+def test_encoder_glitch_is_counted(runs, name):
+    assert last_status(runs[name], "encoder_glitches") >= 1
+
+
+@pytest.mark.parametrize("name", ["glitch", "spike"])
+def test_encoder_glitch_shows_in_the_wheel_angle(runs, name):
+    col = "theta1" if name == "glitch" else "theta2"
+    diff = np.abs(runs[name].telemetry[col] - runs["none"].telemetry[col])
+    counts = 4 * 1024  # counts per revolution of the default configuration (4 x CPR)
+    assert diff.max() >= 0.9 * 400 * 2 * np.pi / counts
+
+
+def test_radio_loss_window_is_frames_lost(runs):
+    r = runs["radio_loss"]
+    assert 99 <= r.seq_gaps <= 101  # 0.2 s of 500 frames/s
+    assert len(r.telemetry) + r.seq_gaps >= 999
+
+
+@pytest.mark.parametrize("name", ["byte_loss", "corruption"])
+def test_byte_faults_are_caught_by_the_crc(runs, name):
+    r = runs[name]
+    # 0.2 % of ~32000 bytes: ~64 damaged bytes, each spoiling its frame
+    assert r.crc_failures + r.seq_gaps >= 30
+    assert len(r.telemetry) < 1000
+
+
+def test_board_reset_is_a_restart(runs):
+    r = runs["reset"]
+    assert r.restarts == 1
+    assert len(r.telemetry) >= 990
+
+
+def test_bad_fault_option_is_one_line():
+    r = subprocess.run([sys.executable, "-c", RFV_MAIN, "sil", "--lockstep", "--vn-silent", "0.8:0.5"],
+                       capture_output=True, text=True, env=rfv_env(), cwd=REPO, timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "need 0 <= START < END [s]" in r.stderr.strip().splitlines()[-1]
