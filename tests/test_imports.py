@@ -30,11 +30,7 @@ RANKS = {
 DEFAULT_RANK = 3  # a new subpackage: may use the lower layers; give it a rank here if it needs more
 
 # Arrows running up that are known and still to be removed (each with its reason).
-KNOWN_UPWARD = {
-    # capture.analysis takes the wrong-baud message from the Qt live window module; the message
-    # is moving to a module without Qt (the headless-recorder work).
-    ("capture", "live"),
-}
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 
 def _imports(path: Path, module: str):
