@@ -4,6 +4,7 @@ xcb plugin is missing."""
 
 from __future__ import annotations
 
+import gc
 import os
 import re
 import shutil
@@ -68,6 +69,10 @@ def test_live_draws_curves_in_an_x_window(tmp_path):
             while not stop.is_set():  # 500 frames/s until the test has its screenshot
                 send_paced(pty.master, stream_bytes(250, start=k), interval=0.02)
                 k += 250
+        # Collect garbage here, on the main thread: Qt objects left by earlier tests in this
+        # process must not be destroyed by a collection that runs on the sender thread
+        # (PySide6 deadlocks destroying widgets off the main thread).
+        gc.collect()
         sender = threading.Thread(target=feed, daemon=True)
         try:
             pty.release_slave()

@@ -10,6 +10,7 @@ Message data (server -> client, binary): opcode 0x01, subscription id (uint32 LE
 from __future__ import annotations
 
 import asyncio
+import gc
 import json
 import struct
 import subprocess
@@ -39,6 +40,7 @@ class FoxgloveClient:
         self.ready = threading.Event()
         self.error: BaseException | None = None
         self._stop = threading.Event()
+        gc.collect()  # on this (main) thread: Qt objects of earlier tests must not die on ours
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 

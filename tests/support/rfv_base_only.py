@@ -3,9 +3,10 @@ optional dependency group fails, as it would if it were not installed.
 
     python3 tests/support/rfv_base_only.py COMMAND ARGS...
 
-At exit, prints one line to stderr: ``loaded: NAME,NAME`` listing the heavy optional
-modules that ended up in sys.modules (empty when none), so a test can also check the run
-without blocking (``RFV_BLOCK=0``): what a command imports, not only what it survives.
+At exit, prints two lines to stderr: ``loaded: NAME,NAME`` listing the optional packages
+that ended up in sys.modules (empty when none), and ``modules: NAME,...`` with every module
+imported, so a test can also check a run without blocking (``RFV_BLOCK=0``): what a command
+imports, not only what it survives.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ class _Blocker(importlib.abc.MetaPathFinder):
 def _report() -> None:
     loaded = sorted({m.split(".")[0] for m in sys.modules} & set(OPTIONAL))
     print("loaded: " + ",".join(loaded), file=sys.stderr, flush=True)
+    print("modules: " + ",".join(sorted(sys.modules)), file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from rfv.errors import RfvError
 from rfv.model.dynamics import STATE_NAMES, Inputs, rhs, rolling_terms
@@ -237,6 +236,7 @@ def simulate(p: Params, s0, duration: float, dt: float = 0.002, method: str = "r
                     last[0] = t
                 return rhs(t, y.tolist(), p, u_of_t(t))
 
+            from scipy.integrate import solve_ivp  # imported here: 1-2 s, and the RK4 paths need none of it
             sol = solve_ivp(fun, (0.0, t_out[-1]), s0, method="RK45" if method == "rk45" else "DOP853",
                             t_eval=t_out, rtol=rtol, atol=rtol * 1e-2 if atol is None else atol)
             if sol.status != 0:

@@ -188,11 +188,10 @@ def write_table(path: str | Path, table: np.ndarray, digits: int = 15) -> Path:
             with open(p, "wb") as fh:
                 np.savez_compressed(fh, **{c: np.ascontiguousarray(table[c]) for c in names})
         else:
-            import scipy.io
+            from rfv.protocol.table_mat import write_mat  # + units and description structs
 
             with open(p, "wb") as fh:
-                scipy.io.savemat(fh, {c: np.ascontiguousarray(table[c]) for c in names},
-                                 oned_as="column", do_compression=True)
+                write_mat(fh, table)
     except OSError as exc:
         raise RfvError(f"cannot write {p}: {exc.strerror or exc}") from None
     return p
@@ -214,8 +213,11 @@ def read_table(path: str | Path, dtype: np.dtype = TELEMETRY_DTYPE) -> np.ndarra
     else:
         import scipy.io
 
+        from rfv.protocol.table_mat import STRUCTS
+
         m = scipy.io.loadmat(p)
-        cols = {k: np.asarray(v).reshape(-1) for k, v in m.items() if not k.startswith("__")}
+        cols = {k: np.asarray(v).reshape(-1) for k, v in m.items()
+                if not k.startswith("__") and k not in STRUCTS}
     n = len(next(iter(cols.values()))) if cols else 0
     out = np.zeros(n, dtype=dtype)
     for name in dtype.names:
