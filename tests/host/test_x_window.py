@@ -94,8 +94,8 @@ def test_live_draws_curves_in_an_x_window(tmp_path):
 
 
 def test_demo_in_an_x_window(tmp_path):
-    """`rfv demo` runs until its window is closed: SIGTERM closes it as the close button
-    does, once the screenshot shows the curves; then it writes the capture and the report."""
+    """`rfv demo` runs until its window is closed; SIGTERM closes it once the screenshot shows
+    the curves (the command then ends with 143, the capture closed, the board stopped)."""
     with xserver.Xvfb() as x:
         env = x.env(rfv_env())
         proc = subprocess.Popen([sys.executable, "-c", RFV_MAIN, "demo"],
@@ -111,15 +111,13 @@ def test_demo_in_an_x_window(tmp_path):
             if proc.poll() is None:
                 proc.kill()
                 proc.communicate()
-    assert proc.returncode == 0, (out, err)
+    assert proc.returncode == 143, (out, err)
     assert all(n >= MIN_CURVE_PIXELS for n in counts.values()), (counts, out, err)
-    frames = int(re.search(r"rfv demo: (\d+) frames received", out).group(1))
-    assert frames >= 500, out  # at least the 1 s of samples the curves showed
-    # (no CRC-failure count asserted: a board in real time on a loaded machine drops bytes
-    # its pty cannot take, which the demo reports, as it should)
+    assert "Traceback" not in err
     run_dir = next(p for p in tmp_path.iterdir() if p.name.startswith("rfv-demo-"))
-    assert (run_dir / "demo.mcap").stat().st_size > 0
-    assert (run_dir / "report" / "rms_errors.csv").exists()
+    from rfv.capture import read_capture
+    cap = read_capture(run_dir / "demo.mcap")
+    assert cap.state == "complete" and cap.counts["/rfv/telemetry"] >= 500  # >= 1 s shown
 
 
 # -- a library of the xcb plugin missing ----------------------------------------------------------

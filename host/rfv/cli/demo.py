@@ -52,7 +52,11 @@ def _start_board(duration: float | None) -> tuple[subprocess.Popen, str]:
     window); returns the process and the port path it prints on its first line."""
     cmd = [sys.executable, "-c", "import sys; from rfv.cli import main; sys.exit(main(sys.argv[1:]))",
            "sil", "--realtime", "--scenario", "yaw-kick", "--duration", "0" if duration is None else f"{duration:g}"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    from rfv import children
+
+    # dies with this process however it ends (SIGKILL, a crash in Qt): rfv.children
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=children.child_env())
     line = proc.stdout.readline().strip()
     if not line.startswith("/dev/"):
         err = proc.stderr.read().strip().splitlines()
@@ -88,6 +92,9 @@ def run(args) -> int:
         try:
             window = run_live(port, window_s=10.0, recorder=writer, title=f"rfv demo: simulated board on {path}",
                               duration=duration, screenshot=str(shot))
+            from rfv.cli import Terminated, terminated
+            if terminated():  # SIGTERM closed the window: stop here (board stopped below)
+                raise Terminated()
         finally:
             port.close()
             writer.close()

@@ -130,7 +130,7 @@ class _Ingest(threading.Thread):
                 frames = dec.feed(data)
                 if not frames:
                     continue
-                table = rows_of(frames)
+                table = rows_of(frames, t_ns * 1e-9)
                 if rec is not None:
                     rec.write_frames(t_ns, frames, table)
                 if len(table):
@@ -585,20 +585,19 @@ def open_live_window(source, **kwargs) -> LiveWindow:
 
 @contextlib.contextmanager
 def _close_on_signals(window: LiveWindow):
-    """Ctrl-C (SIGINT) and SIGTERM close the window like its close button (the capture is
-    finished, the screenshot written, the command's summary printed). Python runs the handler
-    at the next redraw timer, so it takes effect within one redraw."""
+    """Ctrl-C (SIGINT) closes the window like its close button (the capture is finished, the
+    screenshot written, the command's summary printed; a KeyboardInterrupt raised inside a Qt
+    slot would only be printed). Python runs the handler at the next redraw timer, so it
+    takes effect within one redraw. SIGTERM is the command's (rfv.cli: close, then exit 143)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    for sig in old:
-        signal.signal(sig, lambda *_: window.close())
+    old = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, lambda *_: window.close())
     try:
         yield
     finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
+        signal.signal(signal.SIGINT, old)
 
 
 def run_live(source, *, duration: float | None = None, screenshot: str | None = None,
