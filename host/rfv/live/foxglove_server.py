@@ -84,8 +84,9 @@ class FoxgloveSink:
         return f"ws://{self.host}:{self.port}"
 
     # -- the CaptureWriter interface ------------------------------------------------------
-    def telemetry_rows(self, frames):
-        return self._encoder.telemetry_rows(frames)
+    def telemetry_rows(self, frames, t_host_s: float | None = None):
+        """Table rows of the telemetry in `frames`; t_host_s: their host receive time [s]."""
+        return self._encoder.telemetry_rows(frames, t_host_s)
 
     def write_raw(self, t_ns: int, data: bytes) -> None:
         """Raw bytes are not served (see the module docstring)."""
@@ -121,8 +122,8 @@ class Fanout:
     def __init__(self, *sinks):
         self.sinks = [s for s in sinks if s is not None]
 
-    def telemetry_rows(self, frames):
-        return self.sinks[0].telemetry_rows(frames)
+    def telemetry_rows(self, frames, t_host_s: float | None = None):
+        return self.sinks[0].telemetry_rows(frames, t_host_s)
 
     def write_raw(self, t_ns: int, data: bytes) -> None:
         for s in self.sinks:
@@ -130,7 +131,7 @@ class Fanout:
 
     def write_frames(self, t_ns: int, frames, table=None) -> None:
         if table is None:
-            table = self.telemetry_rows(frames)
+            table = self.telemetry_rows(frames, t_ns * 1e-9)
         for s in self.sinks:
             s.write_frames(t_ns, frames, table)
 
