@@ -101,3 +101,22 @@ def board_fields(args) -> dict:
         "glitches": sorted(glitches, key=lambda g: g[1]),
         "resets": sorted(args.reset),
     }
+
+
+def merge(options: dict, injected: dict) -> dict:
+    """The fault options' BoardConfig keywords together with those of ``--inject`` names
+    (rfv.sil.injections): lists of events and windows are joined, a VN-100 fault set of an
+    injection adds its windows to the options'; any other keyword comes from the injection."""
+    out = dict(options)
+    for key, value in injected.items():
+        if key == "resets":
+            out["resets"] = sorted([*out.get("resets", []), *value],
+                                   key=lambda r: r if isinstance(r, (int, float)) else r[0])
+        elif key == "vn_faults" and "vn_faults" in out:
+            mine = out["vn_faults"]
+            mine.silent_windows = [*mine.silent_windows, *value.silent_windows]
+            mine.crc_error_windows = [*mine.crc_error_windows, *value.crc_error_windows]
+            mine.crc_error_probability = max(mine.crc_error_probability, value.crc_error_probability)
+        else:
+            out[key] = value
+    return out
