@@ -74,10 +74,14 @@ def test_vn_crc_error_rate_is_counted(runs):
 
 def test_vn_silence_is_flagged_stale(runs):
     r, clean = runs["vn_silent"], runs["none"]
-    # 0.3 s = 150 telemetry periods without a fresh INS sample (a period or two at the edges)
-    assert 148 <= stale(r) - stale(clean) <= 153
-    t = r.telemetry["t_board"][(r.telemetry["ins_fresh"] == 0) & (r.telemetry["t_board"] > 0.1)]
-    assert t.min() >= 0.5 and t.max() <= 0.81  # after the boot's first samples: the window only
+    tel = r.telemetry
+    t, fresh = tel["t_board"], tel["ins_fresh"]
+    # every period of the 0.3 s window (150) is sent without a fresh INS sample, none before
+    # it after boot; afterwards the firmware searches the silent sensor again, so staleness
+    # lasts until the sensor is found and configured again
+    assert np.all(fresh[(t >= 0.504) & (t < 0.8)] == 0)
+    assert np.all(fresh[(t > 0.1) & (t < 0.5)] == 1)
+    assert stale(r) - stale(clean) >= 148
     assert last_status(r, "ins_stale") - last_status(clean, "ins_stale") >= 148
 
 
