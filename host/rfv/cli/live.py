@@ -30,6 +30,9 @@ def register(subparsers) -> None:
     p.add_argument("--foxglove", nargs="?", const="127.0.0.1:8765", metavar="HOST:PORT",
                    help="also serve the decoded link to Foxglove over WebSocket (default "
                         "127.0.0.1:8765: this machine only; see `rfv bridge` for no window)")
+    p.add_argument("--radio", default="802.15.4", metavar="PROFILE",
+                   help="radio profile for the link's air share (rfv.sil.air: 802.15.4, zigbee, ...; "
+                        "'ideal' leaves it out; default 802.15.4)")
     p.set_defaults(func=run)
 
 
@@ -42,6 +45,14 @@ def run(args) -> int:
     from rfv.capture import CaptureWriter
     from rfv.live import run_live
 
+    from rfv.sil import air
+
+    if args.radio != air.IDEAL and args.radio not in air.PROFILES:
+        raise RfvError(f"unknown radio profile {args.radio!r} (one of {', '.join(air.PROFILE_NAMES)})")
+    air_time = None
+    if args.radio != air.IDEAL:
+        prof = air.profile(args.radio)
+        air_time = lambda n: prof.air_time(int(round(n)), prof.mean_backoff_units)  # noqa: E731
     writer = fox = sink = None
     pending: list = []
 
@@ -69,7 +80,8 @@ def run(args) -> int:
                 sink.write_event(event)
         window = run_live(port, window_s=args.window, recorder=sink,
                           title=f"rfv live {args.port} @ {args.baud}",
-                          duration=args.duration, screenshot=args.screenshot)
+                          duration=args.duration, screenshot=args.screenshot, air_time=air_time,
+                          radio=args.radio)
     finally:
         port.close()
         if writer is not None:
