@@ -2,22 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import sys
 
 from rfv.errors import RfvError
 from rfv.transport import DEFAULT_BAUD, ReconnectingPort, baud_rate
 
 HELP = "live plots of a telemetry link (sigma, alpha, wheel angles, rates, link health)"
-
-
-def require_display() -> None:
-    """RfvError unless Qt can open a window here (a display, or QT_QPA_PLATFORM set)."""
-    if os.environ.get("QT_QPA_PLATFORM") or sys.platform in ("win32", "darwin"):
-        return
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise RfvError("no display to open a window on (set DISPLAY, or QT_QPA_PLATFORM="
-                       "offscreen with --duration/--screenshot; `rfv record` needs no display)")
 
 
 def register(subparsers) -> None:
@@ -37,36 +27,67 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=positive_seconds, metavar="S",
                    help="close the window after S seconds")
     p.add_argument("--screenshot", metavar="PNG", help="save the window as PNG when it closes")
+    p.add_argument("--foxglove", nargs="?", const="127.0.0.1:8765", metavar="HOST:PORT",
+                   help="also serve the decoded link to Foxglove over WebSocket (default "
+                        "127.0.0.1:8765: this machine only; see `rfv bridge` for no window)")
+    p.add_argument("--radio", default="802.15.4", metavar="PROFILE",
+                   help="radio profile for the link's air share (rfv.sil.air: 802.15.4, zigbee, ...; "
+                        "'ideal' leaves it out; default 802.15.4)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from rfv.live.qt_check import check_qt
+
+    if args.record and not args.record.endswith(".mcap"):
+        raise RfvError(f"--record {args.record} must end in .mcap")
+    check_qt("rfv live")  # before the port is opened: a missing library is one line
     from rfv.capture import CaptureWriter
     from rfv.live import run_live
 
-    require_display()
-    if args.record and not args.record.endswith(".mcap"):
-        raise RfvError(f"--record {args.record} must end in .mcap")
-    writer = None
+    from rfv.sil import air
+
+    if args.radio != air.IDEAL and args.radio not in air.PROFILES:
+        raise RfvError(f"unknown radio profile {args.radio!r} (one of {', '.join(air.PROFILE_NAMES)})")
+    air_time = None
+    if args.radio != air.IDEAL:
+        prof = air.profile(args.radio)
+        air_time = lambda n: prof.air_time(int(round(n)), prof.mean_backoff_units)  # noqa: E731
+    writer = fox = sink = None
     pending: list = []
 
     def on_event(event):
-        (pending.append if writer is None else writer.write_event)(event)
+        (pending.append if sink is None else sink.write_event)(event)
 
-    port = ReconnectingPort(args.port, args.baud, on_event=on_event)
+    if args.foxglove is not None:
+        from rfv.live.foxglove_server import FoxgloveSink, listen_address
+        fox = FoxgloveSink(*listen_address(args.foxglove))
+        print(f"rfv live: serving Foxglove on {fox.url}", file=sys.stderr, flush=True)
+    try:
+        port = ReconnectingPort(args.port, args.baud, on_event=on_event)
+    except BaseException:
+        if fox is not None:
+            fox.close()
+        raise
     try:
         if args.record:
             writer = CaptureWriter(args.record, overwrite=args.overwrite,
                                    metadata={"port": args.port, "baud": args.baud})
+        if writer is not None or fox is not None:
+            from rfv.live.foxglove_server import Fanout
+            sink = Fanout(writer, fox)
             for event in pending:
-                writer.write_event(event)
-        window = run_live(port, window_s=args.window, recorder=writer,
+                sink.write_event(event)
+        window = run_live(port, window_s=args.window, recorder=sink,
                           title=f"rfv live {args.port} @ {args.baud}",
-                          duration=args.duration, screenshot=args.screenshot)
+                          duration=args.duration, screenshot=args.screenshot, air_time=air_time,
+                          radio=args.radio)
     finally:
         port.close()
         if writer is not None:
             writer.close()
+        if fox is not None:
+            fox.close()
     d = window.decoder
     print(f"{window.bytes_received} bytes: {d.frames} frames, {d.crc_failures} CRC failures, "
           f"{d.seq_gaps} frames lost" + (f" -> {args.record}" if args.record else ""))

@@ -26,7 +26,7 @@ def register(subparsers) -> None:
     from rfv.sil.scenarios import SCENARIOS
 
     p = subparsers.add_parser("sil", help="run the simulated board onto a pseudo-terminal (or a file)",
-                              description=__doc__.splitlines()[0])
+                              description=" ".join(__doc__.split("\n\n")[0].split()))
     p.add_argument("--scenario", default="yaw-kick", choices=sorted(SCENARIOS),
                    help="what the vehicle does (default yaw-kick): " +
                         "; ".join(f"{n}: {s.doc}" for n, s in sorted(SCENARIOS.items())))
@@ -39,8 +39,9 @@ def register(subparsers) -> None:
                       help="as fast as possible, paced by the reader of the port; deterministic for a seed")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time [s] (default: the scenario's; 0: until interrupted)")
-    p.add_argument("--xbee", choices=("transparent", "api"), default="transparent",
-                   help="firmware XBee mode; api: the laptop XBee delivers 0x90 receive frames (default transparent)")
+    p.add_argument("--xbee", choices=("transparent", "api", "api-escaped"), default=None,
+                   help="firmware XBee mode (api-escaped: API mode 2); in API modes the laptop XBee delivers 0x90 "
+                        "receive frames (default: api on a real radio profile, transparent on ideal)")
     p.add_argument("--radio", choices=PROFILE_NAMES, default=DEFAULT_RADIO, metavar="PROFILE",
                    help="air link between the XBees: " + ", ".join(PROFILE_NAMES) +
                         f" (default {DEFAULT_RADIO}; docs/sil.md, Radio profiles)")
@@ -60,6 +61,8 @@ def register(subparsers) -> None:
     for opt, dest, what in IC_OPTIONS:
         p.add_argument(opt, dest=dest, type=float, default=None, metavar="VALUE",
                        help=f"initial {what} (default: the scenario's)")
+    from rfv.cli import _faults
+    _faults.add_options(p)
     p.set_defaults(func=run)
 
 
@@ -76,12 +79,16 @@ def board_config_from_args(args):
         ics[dest] = v
     if args.substeps < 1 or args.substeps > 64:
         raise RfvError(f"--substeps must be 1..64, got {args.substeps}")
+    if args.xbee is None:
+        args.xbee = "transparent" if args.radio == "ideal" else "api"
     if not 0 <= args.seed < 2**32:
         raise RfvError(f"--seed must be 0..{2**32 - 1}, got {args.seed}")
     from rfv.sil.injections import board_keywords
 
     faults = board_keywords(getattr(args, "inject", []))
     firmware = faults.pop("firmware", None)
+    from rfv.cli import _faults
+    faults = _faults.merge(_faults.board_fields(args), faults)
     from rfv.sil.sensors.vn100 import Vn100Setup
 
     # the VN-100 as it comes from the factory (115200 baud): what a first contact meets
@@ -170,6 +177,7 @@ def _run(args, cfg, duration, runner, SimBoard, columns, out, out_tmp, truth_tmp
         try:
             sink.close()
             st = board.state()
+            link = board.core_obj.link_state()
             board.close()
         finally:
             if truth_csv is not None:
@@ -179,6 +187,11 @@ def _run(args, cfg, duration, runner, SimBoard, columns, out, out_tmp, truth_tmp
     print(f"rfv sil: firmware: ins_state {st['ins_state']}, {st['telemetry_sent']} telemetry frames, "
           f"{st['ins_crc_errors']} VN-100 CRC errors, {st['encoder_glitches']} encoder glitches, "
           f"{st['tx_drops']} TX drops", file=sys.stderr)
+    if board.fw_config.link_rf_payload:
+        ls = link
+        print(f"rfv sil: link: {ls['samples_taken']} samples taken, {ls['samples_not_sent']} not sent (decimation, "
+              f"now k = {ls['decimation']}), {ls['samples_queued']} queued, {ls['samples_dropped']} dropped at the "
+              f"MCU, in batches of at most {board.fw_config.link_rf_payload} bytes", file=sys.stderr)
     m = board.radio.module
     if m is not None and board.t > 0:
         print(f"rfv sil: radio {args.radio}: {m.packets} RF packets, air busy {100 * m.utilisation(board.t):.1f} %, "

@@ -8,6 +8,8 @@ per-sample happens on the GUI thread, so the window keeps up with 500 frames/s.
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
 import threading
 import time
@@ -19,11 +21,13 @@ import pyqtgraph as pg
 from pyqtgraph.Qt import QtCore, QtGui, QtWidgets
 
 from rfv.errors import RfvError
+from rfv.capture.link import LinkAccount
 from rfv.capture.stream_table import TelemetryAccumulator
 from rfv.live.curve import FastCurve, PlotLayer
 from rfv.live.ring import SampleRing
 from rfv.protocol import generated
 from rfv.protocol.stream import StreamDecoder
+from rfv.transport.wrong_baud import WRONG_BAUD_BYTES, wrong_baud_message
 
 #: Ring buffer columns (SI units, radians): board time, then the plotted fields and flags.
 COLUMNS = ["t_board", "sigma", "alpha", "theta1", "theta2", "wx", "wy", "wz", "sigma_dot",
@@ -68,15 +72,6 @@ BATCH_S = 0.03
 
 #: Initial window size [px]: a laptop screen's worth (the benchmark measures this size).
 DEFAULT_SIZE = (1280, 800)
-
-#: Bytes without a single valid frame after which the link is reported as a wrong baud rate.
-WRONG_BAUD_BYTES = 4096
-
-
-def wrong_baud_message(nbytes: int, baud: int | None) -> str:
-    others = [b for b in (230400, 115200, 460800, 921600, 57600) if b != baud]
-    return (f"no valid frames in {nbytes} bytes: wrong baud rate? try --baud "
-            + " or --baud ".join(str(b) for b in others[:3]))
 
 
 def _title_html(spec: PlotSpec) -> str:
@@ -149,6 +144,10 @@ class _Ingest(threading.Thread):
                 for fr in frames:
                     if fr.name == "Status":
                         w.last_status = dict(fr.fields)
+                    elif fr.name == "TelemetryBatch":
+                        w.link.add(fr.batch.first_index, fr.batch.count, fr.batch.decimation)
+                    elif fr.name == "LinkStatus":
+                        w.last_link_status = dict(fr.fields)
                 if batch:  # let the port buffer collect a redraw's worth before the next read
                     self.stop.wait(max(0.0, batch - (time.monotonic() - t_read)))
         except BaseException as exc:  # reported on the GUI thread
@@ -179,8 +178,16 @@ class LiveWindow(QtWidgets.QMainWindow):
 
     def __init__(self, source, *, window_s: float = 10.0, history_s: float = 120.0,
                  rate_hz: float = 500.0, recorder=None, title: str = "rfv live",
-                 close_at_end: bool = False, redraw_hz: float = 30.0):
+                 close_at_end: bool = False, redraw_hz: float = 30.0, air_time=None, radio: str = ""):
         super().__init__()
+        # batch link figures (rfv.capture.link): samples received / not sent / lost, and with
+        # air_time (RF data bytes -> channel time of one packet on the radio profile `radio`)
+        # the share of the channel the received packets use
+        self.link = LinkAccount()
+        self.last_link_status: dict | None = None
+        self.air_time = air_time
+        self.radio = radio
+        self._link_hist: deque = deque(maxlen=64)
         self.source = source
         self.recorder = recorder
         self.decoder = StreamDecoder()
@@ -504,6 +511,7 @@ class LiveWindow(QtWidgets.QMainWindow):
             parts.append(tag("INS FAULT" if fault else ("INS fresh" if fresh else "INS STALE"),
                              fresh and not fault))
             parts.append(tag("wheels: contact" if contact else "wheels: airborne", True))
+        parts += self._link_parts(now, tag)
         if self.last_status is not None:
             s = self.last_status
             parts.append(f"fw {s.get('fw_major', 0)}.{s.get('fw_minor', 0)}."
@@ -516,6 +524,29 @@ class LiveWindow(QtWidgets.QMainWindow):
         if self.paused:
             parts.append(tag("PAUSED", False))
         self.health.setText("&nbsp;│&nbsp;".join(parts))
+
+    def _link_parts(self, now: float, tag) -> list[str]:
+        """Batch link: samples/s received over the last second, decimation k, not sent vs lost,
+        dropped at the board (LinkStatus) and the air share of the profile (an estimate from
+        the frames and bytes of the last second, every frame taken as one RF packet)."""
+        a = self.link
+        if a.received == 0:
+            return []
+        self._link_hist.append((now, a.received, self.decoder.frames, self.bytes_received))
+        while len(self._link_hist) > 2 and now - self._link_hist[0][0] > 1.0:
+            self._link_hist.popleft()
+        t0, r0, f0, b0 = self._link_hist[0]
+        dt = now - t0
+        out = [f"{(a.received - r0) / dt:6.1f} samples/s k={a.k}" if dt > 0 else f"k={a.k}",
+               f"not sent {a.not_sent}", tag(f"lost {a.lost}", a.lost == 0)]
+        ls = self.last_link_status
+        if ls is not None:
+            out.append(tag(f"board dropped {ls['samples_dropped']}", ls["samples_dropped"] == 0))
+        frames = self.decoder.frames - f0
+        if self.air_time is not None and dt > 0 and frames > 0:
+            share = frames * self.air_time((self.bytes_received - b0) / frames) / dt
+            out.append(tag(f"air {100 * share:.0f}% {self.radio}", share <= 0.9))
+        return out
 
     # -- cursor readout ------------------------------------------------------------------
     def _mouse_moved(self, pos) -> None:
@@ -589,6 +620,23 @@ def open_live_window(source, **kwargs) -> LiveWindow:
     return window
 
 
+@contextlib.contextmanager
+def _close_on_signals(window: LiveWindow):
+    """Ctrl-C (SIGINT) closes the window like its close button (the capture is finished, the
+    screenshot written, the command's summary printed; a KeyboardInterrupt raised inside a Qt
+    slot would only be printed). Python runs the handler at the next redraw timer, so it
+    takes effect within one redraw. SIGTERM is the command's (rfv.cli: close, then exit 143)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, lambda *_: window.close())
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def run_live(source, *, duration: float | None = None, screenshot: str | None = None,
              **kwargs) -> LiveWindow:
     """Open a LiveWindow on `source` and run the Qt event loop until the window is closed,
@@ -610,7 +658,8 @@ def run_live(source, *, duration: float | None = None, screenshot: str | None = 
             window.save_screenshot(screenshot)
             _orig(event)
         window.closeEvent = close_with_shot
-    app.exec()
+    with _close_on_signals(window):
+        app.exec()
     window.stop()
     if window.error is not None:
         if isinstance(window.error, RfvError):
