@@ -20,6 +20,7 @@ import pytest
 
 from rfv.protocol import bulk, codec
 from rfv.protocol import generated as g
+from rfv.protocol.payload import STRUCTS
 from rfv.protocol.crc import CRC_TABLE, crc16
 from rfv.protocol.stream import StreamDecoder
 
@@ -83,7 +84,7 @@ def capture() -> bytes:
 
 def construct_frame_parser() -> cs.Construct:
     """The per-frame construct parse: sync, header, payload by id, CRC checked by construct."""
-    payloads = {m.id: g.STRUCTS[m.name] for m in g.MESSAGES.values()}
+    payloads = {m.id: STRUCTS[m.name] for m in g.MESSAGES.values()}
     return cs.Struct(
         "sync" / cs.Const(bytes([g.SYNC])),
         "body" / cs.RawCopy(cs.Struct(

@@ -6,7 +6,7 @@
 
 Outputs (never edit them by hand):
     protocol/cpp/rfv_protocol.hpp     C++17, namespace rfv::proto (firmware and C++ tools)
-    host/rfv/protocol/generated.py    message specs, enums, bits, construct Structs (host)
+    host/rfv/protocol/generated.py    message specs, enums, bits (host; payload.py derives layouts)
     docs/protocol.md                  the field tables, frame layout, CRC and link budget
 
 Quantisation rule, identical in both languages (so the two encoders give the same bytes):
@@ -37,21 +37,26 @@ HEADER_SIZE = 4  # sync, len, msg_id, seq
 CRC_SIZE = 2
 OVERHEAD = HEADER_SIZE + CRC_SIZE
 
-# type -> (size in bytes, signed, C++ storage type, construct name, struct char)
+# type -> (size in bytes, signed, C++ storage type); the Python codecs derive their construct
+# and numpy layouts from the generated field specs (host/rfv/protocol/payload.py)
 TYPES = {
-    "u8": (1, False, "uint8_t", "Int8ul", "B"),
-    "i8": (1, True, "int8_t", "Int8sl", "b"),
-    "u16": (2, False, "uint16_t", "Int16ul", "H"),
-    "i16": (2, True, "int16_t", "Int16sl", "h"),
-    "u32": (4, False, "uint32_t", "Int32ul", "I"),
-    "i32": (4, True, "int32_t", "Int32sl", "i"),
-    "f32": (4, True, "float", "Float32l", "f"),
+    "u8": (1, False, "uint8_t"),
+    "i8": (1, True, "int8_t"),
+    "u16": (2, False, "uint16_t"),
+    "i16": (2, True, "int16_t"),
+    "u32": (4, False, "uint32_t"),
+    "i32": (4, True, "int32_t"),
+    "f32": (4, True, "float"),
 }
 FIELD_KEYS = {"name", "type", "scale", "unit", "wrap", "unwrap", "enum", "bits", "doc"}
 MESSAGE_KEYS = {"name", "id", "direction", "doc", "fields", "saturation_flag", "batch"}
 BATCH_KEYS = {"sample", "time", "max_samples"}
 # header fields every batch message declares (name -> type), in this order
 BATCH_HEADER = {"first_index": "u32", "t_first": "u32", "count": "u8", "decimation": "u8"}
+# [link] facts (name -> C++ type of the generated constant)
+LINK_KEYS = {"sample_period": "double", "radio_baud": "uint32_t", "uart_bits_per_byte": "uint32_t",
+             "samples_per_request": "uint32_t", "api_tx_overhead": "uint32_t",
+             "zigbee_max_rf_payload": "uint32_t", "ieee802154_max_rf_payload": "uint32_t"}
 WIDTH_CODE_BITS = 4  # per-field residual width code: 0..14 bits, 15 means 16 bits
 PREDICTOR_BITS = 1  # per non-time field: 0 previous sample, 1 linear extrapolation
 
@@ -197,6 +202,9 @@ def load(path: Path = DEFINITION) -> Definition:
         sha256=hashlib.sha256(raw_bytes).hexdigest(),
     )
     d.link = dict(data.get("link", {}))
+    missing = set(LINK_KEYS) - set(d.link)
+    if missing or set(d.link) - set(LINK_KEYS):
+        raise DefinitionError(f"[link] needs exactly {sorted(LINK_KEYS)}")
     if d.crc != "CRC-16/CCITT-FALSE":
         raise DefinitionError(f"only CRC-16/CCITT-FALSE is implemented, not {d.crc}")
     for ename, table in data.get("enum", {}).items():
@@ -350,6 +358,7 @@ def gen_cpp(d: Definition) -> str:
     w("// `wrap` fields are reduced modulo their span (angles modulo 2 pi, board time modulo")
     w("// 65536 ticks); every other field saturates at the end of its range and the frame's")
     w("// saturation flag (if the message has one) is set. NaN encodes as 0 and counts as saturated.")
+    w("// The byte access and quantisation helpers are the static runtime, rfv_runtime.hpp.")
     w("#pragma once")
     w("")
     w("#include <cmath>")
@@ -373,6 +382,13 @@ def gen_cpp(d: Definition) -> str:
     w(f"constexpr std::size_t kMaxFrameSize = {maxp + OVERHEAD};")
     w(f"constexpr uint16_t kCrcCheck = 0x{crc16_ccitt_false(b'123456789'):04X};  // CRC of \"123456789\"")
     w("")
+    w("// Link facts (messages.toml [link]; the firmware's default configuration agrees: tests).")
+    w("namespace link {")
+    for key, ctype in LINK_KEYS.items():
+        val = fmt_float(d.link[key]) if ctype == "double" else str(int(d.link[key]))
+        w(f"constexpr {ctype} k{camel(key)} = {val};")
+    w("}  // namespace link")
+    w("")
     for ename, e in d.enums.items():
         w(f"// {e['doc']}")
         w(f"enum class {ename} : uint8_t {{")
@@ -392,72 +408,6 @@ def gen_cpp(d: Definition) -> str:
     w("  board_to_host = 0,")
     w("  host_to_board = 1,")
     w("};")
-    w("")
-    w("namespace detail {")
-    w("inline void put_u8(uint8_t* p, uint8_t v) { p[0] = v; }")
-    w("inline void put_u16(uint8_t* p, uint16_t v) {")
-    w("  p[0] = static_cast<uint8_t>(v);")
-    w("  p[1] = static_cast<uint8_t>(v >> 8);")
-    w("}")
-    w("inline void put_u32(uint8_t* p, uint32_t v) {")
-    w("  p[0] = static_cast<uint8_t>(v);")
-    w("  p[1] = static_cast<uint8_t>(v >> 8);")
-    w("  p[2] = static_cast<uint8_t>(v >> 16);")
-    w("  p[3] = static_cast<uint8_t>(v >> 24);")
-    w("}")
-    w("inline void put_f32(uint8_t* p, double v) {")
-    w("  const float f = static_cast<float>(v);")
-    w("  uint32_t u = 0;")
-    w("  std::memcpy(&u, &f, sizeof u);")
-    w("  put_u32(p, u);")
-    w("}")
-    w("inline uint8_t get_u8(const uint8_t* p) { return p[0]; }")
-    w("inline uint16_t get_u16(const uint8_t* p) {")
-    w("  return static_cast<uint16_t>(p[0] | (static_cast<uint16_t>(p[1]) << 8));")
-    w("}")
-    w("inline uint32_t get_u32(const uint8_t* p) {")
-    w("  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |")
-    w("         (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);")
-    w("}")
-    w("inline double get_f32(const uint8_t* p) {")
-    w("  const uint32_t u = get_u32(p);")
-    w("  float f = 0.0f;")
-    w("  std::memcpy(&f, &u, sizeof f);")
-    w("  return static_cast<double>(f);")
-    w("}")
-    w("// Saturating quantisation: round to nearest (ties to even); beyond [lo, hi] -> the nearer")
-    w("// end and *sat = true; NaN -> 0 and *sat = true.")
-    w("inline int64_t quantise_saturate(double value, double scale, int64_t lo, int64_t hi, bool* sat) {")
-    w("  const double r = value / scale;")
-    w("  if (std::isnan(r)) {")
-    w("    *sat = true;")
-    w("    return 0;")
-    w("  }")
-    w("  const double q = std::nearbyint(r);")
-    w("  if (q > static_cast<double>(hi)) {")
-    w("    *sat = true;")
-    w("    return hi;")
-    w("  }")
-    w("  if (q < static_cast<double>(lo)) {")
-    w("    *sat = true;")
-    w("    return lo;")
-    w("  }")
-    w("  return static_cast<int64_t>(q);")
-    w("}")
-    w("// Wrapping quantisation: value / scale reduced modulo span (exact fmod), rounded to nearest")
-    w("// (ties to even), then brought into [lo, lo + span). Non-finite -> 0 and *sat = true.")
-    w("inline int64_t quantise_wrap(double value, double scale, int64_t lo, int64_t span, bool* sat) {")
-    w("  const double r = value / scale;")
-    w("  if (!std::isfinite(r)) {")
-    w("    *sat = true;")
-    w("    return 0;")
-    w("  }")
-    w("  int64_t q = static_cast<int64_t>(std::nearbyint(std::fmod(r, static_cast<double>(span))));")
-    w("  if (q < lo) q += span;")
-    w("  if (q >= lo + span) q -= span;")
-    w("  return q;")
-    w("}")
-    w("}  // namespace detail")
     w("")
     for m in d.messages:
         w(f"// {m.doc}")
@@ -624,7 +574,13 @@ def gen_cpp(d: Definition) -> str:
     w("")
     w("}  // namespace proto")
     w("}  // namespace rfv")
-    return "\n".join(out) + "\n"
+    return "\n".join(_indent4(line) for line in out) + "\n"
+
+
+def _indent4(line: str) -> str:
+    """The emitters write 2-space indents; the repository's C++ style (.clang-format) is 4."""
+    body = line.lstrip(" ")
+    return " " * (2 * (len(line) - len(body))) + body
 
 
 def gen_cpp_layout(w, m: Message) -> None:
@@ -666,17 +622,16 @@ def gen_py(d: Definition) -> str:
     w = out.append
     w(f'"""{GENERATED_NOTE}')
     w("")
-    w("The RFV wire protocol's message table: constants, enums, flag bits, field specs and a")
-    w("construct Struct per message payload. The codec logic is in codec.py; the quantisation")
-    w("rule is described in protocol/generate.py and docs/protocol.md.")
+    w("The RFV wire protocol's message table: constants, enums, flag bits and one description per")
+    w("message (its field specs), from which payload.py derives the construct and numpy layouts.")
+    w("The codec logic is in codec.py; the quantisation rule is described in protocol/generate.py")
+    w("and docs/protocol.md.")
     w('"""')
     w("")
     w("from __future__ import annotations")
     w("")
     w("import enum")
     w("from dataclasses import dataclass")
-    w("")
-    w("import construct as cs")
     w("")
     w(f'DEFINITION_SHA256 = "{d.sha256}"')
     w(f"PROTOCOL_VERSION = {d.version}")
@@ -686,6 +641,12 @@ def gen_py(d: Definition) -> str:
     w(f"FRAME_OVERHEAD = {OVERHEAD}")
     w(f"MAX_PAYLOAD = {d.max_payload}")
     w(f"CRC_CHECK = 0x{crc16_ccitt_false(b'123456789'):04X}  # CRC-16/CCITT-FALSE of b\"123456789\"")
+    w("# link facts (messages.toml [link])")
+    w("LINK = {")
+    for key, ctype in LINK_KEYS.items():
+        val = fmt_float(d.link[key]) if ctype == "double" else str(int(d.link[key]))
+        w(f'    "{key}": {val},')
+    w("}")
     w("")
     w("")
     w("@dataclass(frozen=True)")
@@ -696,7 +657,6 @@ def gen_py(d: Definition) -> str:
     w("    type: str  # u8 i8 u16 i16 u32 i32 f32")
     w("    offset: int  # bytes from the start of the payload")
     w("    size: int  # bytes")
-    w("    struct_char: str  # Python struct format character (little-endian)")
     w("    scale: float | None")
     w("    unit: str")
     w("    wrap: bool  # reduced modulo span before quantisation (else saturates)")
@@ -768,8 +728,7 @@ def gen_py(d: Definition) -> str:
         w("        fields=(")
         for f in m.fields:
             w("            FieldSpec(")
-            w(f'                name="{f.name}", type="{f.type}", offset={f.offset}, size={f.size}, '
-              f'struct_char="{TYPES[f.type][4]}",')
+            w(f'                name="{f.name}", type="{f.type}", offset={f.offset}, size={f.size},')
             w(f"                scale={fmt_float(f.scale) if f.scale is not None else None}, unit={f.unit!r}, "
               f"wrap={f.wrap}, unwrap={f.unwrap!r},")
             w(f"                raw_min={f.raw_min}, raw_max={f.raw_max}, span={f.span}, "
@@ -793,15 +752,6 @@ def gen_py(d: Definition) -> str:
     w("")
     for m in d.messages:
         w(f"{m.name.upper()}_ID = 0x{m.id:02X}")
-    w("")
-    w("# construct Structs of the payloads, one per message")
-    w("STRUCTS: dict[str, cs.Struct] = {")
-    for m in d.messages:
-        w(f'    "{m.name}": cs.Struct(')
-        for f in m.fields:
-            w(f'        "{f.name}" / cs.{TYPES[f.type][3]},')
-        w("    ),")
-    w("}")
     return "\n".join(out) + "\n"
 
 
@@ -833,7 +783,8 @@ def gen_doc(d: Definition) -> str:
     w("| 4 + len | 2 | crc | CRC over bytes 1 .. 3 + len (len, msg_id, seq, payload) |")
     w("")
     w(f"Overhead: {OVERHEAD} bytes per frame. A receiver accepts a frame only if `msg_id` is known,")
-    w("`len` equals that message's payload size and the CRC matches; otherwise it drops the sync byte")
+    w("`len` is a payload length of that message (its fixed size; for a batch message the length its")
+    w("header and descriptor imply) and the CRC matches; otherwise it drops the sync byte")
     w("and searches again from the next byte, so a corrupted or truncated frame costs no good frame")
     w("after it. Sequence gaps (frames lost) are `(seq - previous_seq - 1) mod 256` summed over")
     w("consecutive received frames.")
@@ -848,8 +799,9 @@ def gen_doc(d: Definition) -> str:
     w("frames. The telemetry table numbers the boot segments in column `boot` (0, 1, ...) and unwraps")
     w("`seq`, `t_board` and the angles within each segment, from its first frame. The Python stream")
     w("and bulk decoders and the C++ `FrameParser` apply the same rule (tests/protocol: bulk ==")
-    w("stream == C++ on rebooting streams, and the `restart` golden vector). A reset whose first")
-    w("frame is lost is not seen (the step is then counted as a gap).")
+    w("stream == C++ on rebooting streams, and the `restart` golden vector). A TelemetryBatch whose")
+    w("first sample carries the flag counts the same way. A reset whose first frame is lost is not")
+    w("seen (the step is then a gap, flagged unresolved when the counters disagree).")
     w("")
     check = crc16_ccitt_false(b"123456789")
     w("## CRC")
@@ -929,15 +881,16 @@ def gen_doc(d: Definition) -> str:
     status = next((m for m in d.messages if m.name == "Status"), None)
     w("## Link budget")
     w("")
-    baud = 230400
-    bits_per_byte = 10  # 8N1: start + 8 data + stop
+    link = d.link
+    baud = int(link["radio_baud"])
+    bits_per_byte = int(link["uart_bits_per_byte"])
     if tele is not None:
-        rate = 500
+        rate = round(1 / link["sample_period"])
         bps = tele.frame_size * rate * bits_per_byte
         w(f"UART at {baud} baud, 8N1 ({bits_per_byte} bits per byte) carries {baud // bits_per_byte} bytes/s;")
         w(f"a 2 ms period leaves {baud / bits_per_byte / rate:.1f} bytes per sample.")
         w("")
-        w("| stream | bytes per frame | frames/s | bit/s on the UART | share of 230400 baud |")
+        w(f"| stream | bytes per frame | frames/s | bit/s on the UART | share of {baud} baud |")
         w("| --- | --- | --- | --- | --- |")
         w(f"| Telemetry, plain (transparent XBee) | {tele.frame_size} | {rate} | {bps} | {100 * bps / baud:.1f} % |")
         if status is not None:
@@ -945,8 +898,9 @@ def gen_doc(d: Definition) -> str:
             w(f"| Status, plain | {status.frame_size} | 1 | {sb} | {100 * sb / baud:.2f} % |")
             tot = bps + sb
             w(f"| Telemetry + Status, plain | | | {tot} | {100 * tot / baud:.1f} % |")
-        api_overhead = 18  # 0x7E, length (2), 0x10, frame id, dest64 (8), dest16 (2), radius, options, checksum
-        for k in (1, 2):
+        api_overhead = int(link["api_tx_overhead"])
+        spr = int(link["samples_per_request"])
+        for k in sorted({1, spr}):
             per = k * tele.frame_size + api_overhead
             b = per * (rate / k) * bits_per_byte
             w(f"| Telemetry, XBee API 0x10, {k} per request (unescaped) | {per} per request | {rate // k} requests | "
@@ -955,22 +909,29 @@ def gen_doc(d: Definition) -> str:
         w(f"The plain telemetry stream stays within 70 % of the link ({100 * bps / baud:.1f} %). An API")
         w(f"transmit request (0x10) adds {api_overhead} bytes (start, length, type, frame id, 64- and 16-bit")
         w("destination, radius, options, checksum), plus one byte per escaped byte in API mode 2.")
-        two = (2 * tele.frame_size + api_overhead) * (rate / 2) * bits_per_byte
+        two = (spr * tele.frame_size + api_overhead) * (rate / spr) * bits_per_byte
         if status is not None:
             two_st = two + (status.frame_size + api_overhead) * bits_per_byte
         else:
             two_st = two
-        cut = 84  # a byte stream cut into full 84-byte RF payloads instead
+        cut = int(link["zigbee_max_rf_payload"])  # a byte stream cut into full RF payloads instead
         cut_b = (tele.frame_size * rate + (status.frame_size if status else 0)) * (cut + api_overhead) / cut * bits_per_byte
         w("One telemetry frame per request does not fit at all; the firmware's default")
-        w("(`xbee_samples_per_frame = 2`, API mode 1) packs two whole frames per request (RF data within")
-        w("the 84 bytes a Zigbee unicast carries without fragmentation or encryption; three would not):")
+        w(f"(`xbee_samples_per_frame = {spr}`, API mode 1) packs {spr} whole frames per request (RF data within")
+        w(f"the {cut} bytes a Zigbee unicast carries without fragmentation or encryption; {spr + 1} would not):")
         w(f"{100 * two / baud:.1f} % for the telemetry, {100 * two_st / baud:.1f} % with Status in its own request,")
         w("under the 90 % the firmware tests require (`tests/firmware/test_radio_budget.py` measures")
         w("both modes through the C ABI: API <= 90 %, transparent <= 70 %). Whole frames per request,")
-        w(f"rather than a byte stream cut into 84-byte payloads ({100 * cut_b / baud:.1f} %), keep a lost radio")
+        w(f"rather than a byte stream cut into {cut}-byte payloads ({100 * cut_b / baud:.1f} %), keep a lost radio")
         w("packet a clean sequence gap of two frames and bound the latency to two periods. For more")
         w("headroom in API mode: a faster UART (460800 baud) or a lower rate.")
+    w("")
+    w("RF payload limits (`[link]` in messages.toml): a Zigbee unicast carries at most "
+      f"{link['zigbee_max_rf_payload']} bytes without fragmentation (EE = 0, no APS security; Digi XBee 3 Zigbee "
+      "RF Module User Guide, \"Maximum RF payload size\": 66 with EE = 1, 9 fewer with APS security); the S2C "
+      f"802.15.4 firmware {link['ieee802154_max_rf_payload']} bytes with transmit compatibility with the Legacy "
+      "802.15.4 module and no encryption (XBee/XBee-PRO S2C 802.15.4 User Guide, \"Maximum payload\"; up to 116 "
+      "with short addresses, no application header and no encryption).")
     w("")
     w("## XBee API framing (host side)")
     w("")
@@ -1030,14 +991,34 @@ def gen_doc(d: Definition) -> str:
     w("")
     w("## The telemetry table (`rfv decode`, `rfv export`)")
     w("")
-    w("One row per Telemetry frame received, columns `host/rfv/protocol/table.py: TELEMETRY_COLUMNS`:")
-    w("`seq` (unwrapped: every step between received frames taken in [1, 256], so it counts frames")
-    w("sent, Status frames included), the Telemetry fields in SI units and radians (`t_board`")
-    w("unwrapped forward, the angles unwrapped to the nearest turn, so they are continuous), `flags`")
-    w("and one 0/1 column per flag bit, then `boot` (the boot segment, see Sequence numbers and")
-    w("restarts; seq, t_board and the angles are unwrapped per segment). Both host decoders build it with the same function, on the")
-    w("integer wire values (exact). The RF data of all API receive frames is treated as one stream")
-    w("(one board).")
+    w("One row per telemetry sample received: a Telemetry frame gives one row, a TelemetryBatch frame")
+    w("one per sample it carries, with the very values a Telemetry frame of that sample would give.")
+    w("Columns `host/rfv/protocol/table.py: TELEMETRY_COLUMNS`: `seq` (the seq of the frame that")
+    w("carried the row, unwrapped so that it counts frames sent, Status frames included; the rows of")
+    w("one batch share it), the Telemetry fields in SI units and radians (`t_board` resolved as")
+    w("below, the angles unwrapped to the nearest turn between received rows, so they are")
+    w("continuous), `flags` and one 0/1 column per flag bit, `boot` (the boot segment, see Sequence")
+    w("numbers and restarts; everything is unwrapped per segment), then:")
+    w("")
+    w("| column | meaning |")
+    w("| --- | --- |")
+    w("| `index` | sample index: for batch rows the one the batch carries (telemetry periods since boot), for Telemetry rows the board time in periods, round(t_board / period) |")
+    w("| `lost` | samples lost just before this row (0 in a run without loss; -1: unknown, see `unresolved`); samples a declared decimation skipped are not lost |")
+    w("| `unresolved` | 1 on the first row after a gap whose length neither the counters nor the host clock tell; its `t_board` and `seq` then follow the shortest reading of the frames and may be off by whole turns of 6.5536 s / 256 frames |")
+    w("| `decimation` | k of the batch that carried the row (1 for Telemetry frames) |")
+    w("")
+    w("Board time, seq and losses across gaps (`host/rfv/protocol/timeline.py`): between two batch rows")
+    w("the 32-bit sample index and board time give both exactly (samples lost = index step / k - 1).")
+    w("Between Telemetry frames the board-time step is known modulo 6.5536 s: with the host receive")
+    w("clock (captures store it with every read of the port; `rfv live` and `rfv record` have it) the")
+    w("number of wraps is the one that brings the step nearest the host's elapsed time, accepted if")
+    w("the two agree within 1 s; without it (a raw byte file) the step is taken under 6.5536 s. The")
+    w("reading is then checked against `seq`: the frames sent over the step (one Telemetry frame a")
+    w("period, about one Status frame a second, a few others) must match the seq step modulo 256.")
+    w("A step that passes gives the exact frames and samples lost; one that fails is flagged")
+    w("`unresolved` (`rfv decode` and `rfv stats` warn and count them), never reported as measured.")
+    w("Both host decoders build the table with the same functions, on the integer wire values (exact).")
+    w("The RF data of all API receive frames is treated as one stream (one board).")
     w("")
     w("## Golden vectors")
     w("")
@@ -1104,13 +1085,15 @@ def gen_doc_batch(w, d: Definition, m: Message) -> None:
       "the board restarted.")
     w("")
     per_field = [f"{f.name} {8 * f.size}" for f in s.fields]
+    P = int(d.link["ieee802154_max_rf_payload"])
     w(f"Size arithmetic: a batch of n samples is {OVERHEAD} + {fixed} + ceil((n - 1) W / 8) bytes, W the sum of the "
       f"{nf} field widths (at most {sum(8 * f.size for f in s.fields)} bits: " + ", ".join(per_field) + "). "
       f"An RF packet of P bytes of RF data holds n = 1 + floor(8 (P - {OVERHEAD + fixed}) / W) samples. With H bytes "
-      "of RF packet overhead on the air, a sample costs (P + H) / n bytes on the air: with P = 100 "
+      "of RF packet overhead on the air, a sample costs (P + H) / n bytes on the air: with "
+      f"P = {d.link['ieee802154_max_rf_payload']} "
       "(802.15.4) and H = 31 (today's 63 bytes on the air for one 32-byte frame), <= 20 bytes per sample needs n >= 7, "
-      f"that is W <= {8 * (100 - OVERHEAD - fixed) // 6} bits per sample after the first (about "
-      f"{8 * (100 - OVERHEAD - fixed) / 6 / nf:.1f} bits per field); the single-sample frame costs "
+      f"that is W <= {8 * (P - OVERHEAD - fixed) // 6} bits per sample after the first (about "
+      f"{8 * (P - OVERHEAD - fixed) / 6 / nf:.1f} bits per field); the single-sample frame costs "
       f"{s.frame_size} + 31 = {s.frame_size + 31} bytes. The benchmarks print the figures measured on the "
       "simulated board.")
     w("")

@@ -142,7 +142,8 @@ public:
             for (std::size_t i = 0; i < L::kFields; ++i) {
                 uint32_t z;
                 if (i == L::kTimeField) {
-                    z = batch::zigzag(static_cast<int32_t>(t_[s] - t_[s - 1] - uint32_t(decimation_) * L::kTimeStep));
+                    z = batch::zigzag(
+                        static_cast<int32_t>(t_[s] - t_[s - 1] - uint32_t(decimation_) * L::kTimeStep));
                 } else {
                     const uint16_t pr = pred[i] ? static_cast<uint16_t>(2u * prev[i] - prev2[i]) : prev[i];
                     z = residual_z(i, u_[s][i], pr);
@@ -232,8 +233,8 @@ bool decode_batch(const uint8_t* payload, std::size_t len, F&& f) {
                     t = static_cast<uint32_t>(t + k * L::kTimeStep + static_cast<uint32_t>(res));
                     continue;
                 }
-                const uint16_t pr = (d.predictor[i] && s >= 2) ? static_cast<uint16_t>(2u * prev[i] - prev2[i])
-                                                                : prev[i];
+                const uint16_t pr =
+                    (d.predictor[i] && s >= 2) ? static_cast<uint16_t>(2u * prev[i] - prev2[i]) : prev[i];
                 uint16_t v = static_cast<uint16_t>(pr + static_cast<uint16_t>(res));
                 if (L::kBits[i] == 8) v = static_cast<uint8_t>(v);
                 cur[i] = v;

@@ -10,44 +10,44 @@ namespace {
 
 // CRC-16 table of the CCITT polynomial 0x1021 (any init: CCITT-FALSE, XMODEM), built at compile time.
 struct CrcTable {
-  uint16_t v[256];
-  constexpr CrcTable() : v() {
-    for (unsigned i = 0; i < 256; ++i) {
-      uint16_t c = static_cast<uint16_t>(i << 8);
-      for (int k = 0; k < 8; ++k) {
-        c = static_cast<uint16_t>((c & 0x8000u) ? ((c << 1) ^ 0x1021u) : (c << 1));
-      }
-      v[i] = c;
+    uint16_t v[256];
+    constexpr CrcTable() : v() {
+        for (unsigned i = 0; i < 256; ++i) {
+            uint16_t c = static_cast<uint16_t>(i << 8);
+            for (int k = 0; k < 8; ++k) {
+                c = static_cast<uint16_t>((c & 0x8000u) ? ((c << 1) ^ 0x1021u) : (c << 1));
+            }
+            v[i] = c;
+        }
     }
-  }
 };
 constexpr CrcTable kCrcTable{};
 
 }  // namespace
 
 uint16_t crc16(const uint8_t* data, std::size_t len, uint16_t crc) {
-  for (std::size_t i = 0; i < len; ++i) {
-    crc = static_cast<uint16_t>((crc << 8) ^ kCrcTable.v[((crc >> 8) ^ data[i]) & 0xFFu]);
-  }
-  return crc;
+    for (std::size_t i = 0; i < len; ++i) {
+        crc = static_cast<uint16_t>((crc << 8) ^ kCrcTable.v[((crc >> 8) ^ data[i]) & 0xFFu]);
+    }
+    return crc;
 }
 
 std::size_t seal_frame(uint8_t msg_id, uint8_t seq, std::size_t len, uint8_t* out) {
-  out[0] = kSync;
-  out[1] = static_cast<uint8_t>(len);
-  out[2] = msg_id;
-  out[3] = seq;
-  const uint16_t c = crc16(out + 1, len + 3);
-  out[kHeaderSize + len] = static_cast<uint8_t>(c);
-  out[kHeaderSize + len + 1] = static_cast<uint8_t>(c >> 8);
-  return len + kFrameOverhead;
+    out[0] = kSync;
+    out[1] = static_cast<uint8_t>(len);
+    out[2] = msg_id;
+    out[3] = seq;
+    const uint16_t c = crc16(out + 1, len + 3);
+    out[kHeaderSize + len] = static_cast<uint8_t>(c);
+    out[kHeaderSize + len + 1] = static_cast<uint8_t>(c >> 8);
+    return len + kFrameOverhead;
 }
 
-std::size_t write_frame(uint8_t msg_id, uint8_t seq, const uint8_t* payload, std::size_t len,
-                        uint8_t* out, std::size_t cap) {
-  if (len > kMaxPayload || cap < len + kFrameOverhead) return 0;
-  if (len > 0) std::memmove(out + kHeaderSize, payload, len);
-  return seal_frame(msg_id, seq, len, out);
+std::size_t write_frame(uint8_t msg_id, uint8_t seq, const uint8_t* payload, std::size_t len, uint8_t* out,
+                        std::size_t cap) {
+    if (len > kMaxPayload || cap < len + kFrameOverhead) return 0;
+    if (len > 0) std::memmove(out + kHeaderSize, payload, len);
+    return seal_frame(msg_id, seq, len, out);
 }
 
 // ------------------------------------------------------------------------------ FrameParser
@@ -55,98 +55,103 @@ std::size_t write_frame(uint8_t msg_id, uint8_t seq, const uint8_t* payload, std
 void FrameParser::reset() { *this = FrameParser(accept_); }
 
 bool FrameParser::accepts(uint8_t msg_id) const {
-  Direction d = Direction::board_to_host;
-  if (!direction_of(msg_id, &d)) return false;
-  switch (accept_) {
-    case Accept::board_to_host: return d == Direction::board_to_host;
-    case Accept::host_to_board: return d == Direction::host_to_board;
-    case Accept::any: break;
-  }
-  return true;
+    Direction d = Direction::board_to_host;
+    if (!direction_of(msg_id, &d)) return false;
+    switch (accept_) {
+        case Accept::board_to_host:
+            return d == Direction::board_to_host;
+        case Accept::host_to_board:
+            return d == Direction::host_to_board;
+        case Accept::any:
+            break;
+    }
+    return true;
 }
 
 void FrameParser::drop(std::size_t count) {
-  std::memmove(buf_, buf_ + count, n_ - count);
-  n_ -= count;
+    std::memmove(buf_, buf_ + count, n_ - count);
+    n_ -= count;
 }
 
 bool FrameParser::scan() {
-  while (n_ > 0) {
-    if (buf_[0] != kSync) {
-      drop(1);
-      ++bytes_discarded_;
-      continue;
+    while (n_ > 0) {
+        if (buf_[0] != kSync) {
+            drop(1);
+            ++bytes_discarded_;
+            continue;
+        }
+        if (n_ < kHeaderSize) return false;
+        const std::size_t size = buf_[1];
+        if (!payload_len_ok(buf_[2], size) || !accepts(buf_[2])) {
+            drop(1);
+            ++bytes_discarded_;
+            continue;
+        }
+        const std::size_t total = size + kFrameOverhead;
+        if (n_ < total) return false;
+        if (!payload_consistent(buf_[2], buf_ + kHeaderSize, size)) {
+            drop(1);
+            ++bytes_discarded_;
+            continue;
+        }
+        const uint16_t want = static_cast<uint16_t>(buf_[total - 2] | (buf_[total - 1] << 8));
+        if (crc16(buf_ + 1, total - 3) != want) {
+            ++crc_failures_;
+            drop(1);
+            ++bytes_discarded_;
+            continue;
+        }
+        frame_.msg_id = buf_[2];
+        frame_.seq = buf_[3];
+        frame_.payload = buf_ + kHeaderSize;
+        frame_.len = size;
+        // A board restart (docs/protocol.md, Sequence numbers and restarts): a Telemetry frame
+        // flagged streaming_restarted that is not the first Telemetry frame starts a new boot
+        // segment; the sequence step into it is not a loss.
+        bool restart = false;
+        if (frame_.msg_id == Telemetry::kId) {
+            Telemetry t;
+            if (decode(frame_.payload, frame_.len, &t) &&
+                (t.flags & TelemetryFlags::streaming_restarted) != 0) {
+                restart = have_telemetry_;
+            }
+            have_telemetry_ = true;
+        } else if (frame_.msg_id == TelemetryBatch::kId) {
+            if ((frame_.payload[TelemetryBatchLayout::kFirstFlagsOffset] &
+                 TelemetryFlags::streaming_restarted) != 0)
+                restart = have_telemetry_;
+            have_telemetry_ = true;
+        }
+        if (restart) {
+            ++restarts_;
+        } else if (have_seq_) {
+            seq_gaps_ += static_cast<uint8_t>(frame_.seq - last_seq_ - 1u);
+        }
+        have_seq_ = true;
+        last_seq_ = frame_.seq;
+        ++frames_;
+        ready_ = true;
+        return true;
     }
-    if (n_ < kHeaderSize) return false;
-    const std::size_t size = buf_[1];
-    if (!payload_len_ok(buf_[2], size) || !accepts(buf_[2])) {
-      drop(1);
-      ++bytes_discarded_;
-      continue;
-    }
-    const std::size_t total = size + kFrameOverhead;
-    if (n_ < total) return false;
-    if (!payload_consistent(buf_[2], buf_ + kHeaderSize, size)) {
-      drop(1);
-      ++bytes_discarded_;
-      continue;
-    }
-    const uint16_t want = static_cast<uint16_t>(buf_[total - 2] | (buf_[total - 1] << 8));
-    if (crc16(buf_ + 1, total - 3) != want) {
-      ++crc_failures_;
-      drop(1);
-      ++bytes_discarded_;
-      continue;
-    }
-    frame_.msg_id = buf_[2];
-    frame_.seq = buf_[3];
-    frame_.payload = buf_ + kHeaderSize;
-    frame_.len = size;
-    // A board restart (docs/protocol.md, Sequence numbers and restarts): a Telemetry frame
-    // flagged streaming_restarted that is not the first Telemetry frame starts a new boot
-    // segment; the sequence step into it is not a loss.
-    bool restart = false;
-    if (frame_.msg_id == Telemetry::kId) {
-      Telemetry t;
-      if (decode(frame_.payload, frame_.len, &t) &&
-          (t.flags & TelemetryFlags::streaming_restarted) != 0) {
-        restart = have_telemetry_;
-      }
-      have_telemetry_ = true;
-    } else if (frame_.msg_id == TelemetryBatch::kId) {
-      if ((frame_.payload[TelemetryBatchLayout::kFirstFlagsOffset] & TelemetryFlags::streaming_restarted) != 0) restart = have_telemetry_;
-      have_telemetry_ = true;
-    }
-    if (restart) {
-      ++restarts_;
-    } else if (have_seq_) {
-      seq_gaps_ += static_cast<uint8_t>(frame_.seq - last_seq_ - 1u);
-    }
-    have_seq_ = true;
-    last_seq_ = frame_.seq;
-    ++frames_;
-    ready_ = true;
-    return true;
-  }
-  return false;
+    return false;
 }
 
 bool FrameParser::next() {
-  if (ready_) {
-    drop(frame_.len + kFrameOverhead);
-    ready_ = false;
-  }
-  return scan();
+    if (ready_) {
+        drop(frame_.len + kFrameOverhead);
+        ready_ = false;
+    }
+    return scan();
 }
 
 bool FrameParser::push(uint8_t byte) {
-  if (ready_) {
-    drop(frame_.len + kFrameOverhead);
-    ready_ = false;
-  }
-  // scan() leaves fewer than kMaxFrameSize bytes buffered, so there is always room.
-  buf_[n_++] = byte;
-  return scan();
+    if (ready_) {
+        drop(frame_.len + kFrameOverhead);
+        ready_ = false;
+    }
+    // scan() leaves fewer than kMaxFrameSize bytes buffered, so there is always room.
+    buf_[n_++] = byte;
+    return scan();
 }
 
 // ------------------------------------------------------------------------------------- XBee
@@ -155,67 +160,68 @@ namespace {
 
 // Appends one byte of frame data (escaping it in API mode 2); returns false if out is full.
 bool put(uint8_t b, bool escaped, uint8_t* out, std::size_t cap, std::size_t* n) {
-  const bool esc = escaped && (b == kXbeeStart || b == kXbeeEscape || b == 0x11 || b == 0x13);
-  if (*n + (esc ? 2u : 1u) > cap) return false;
-  if (esc) {
-    out[(*n)++] = kXbeeEscape;
-    out[(*n)++] = static_cast<uint8_t>(b ^ 0x20u);
-  } else {
-    out[(*n)++] = b;
-  }
-  return true;
+    const bool esc = escaped && (b == kXbeeStart || b == kXbeeEscape || b == 0x11 || b == 0x13);
+    if (*n + (esc ? 2u : 1u) > cap) return false;
+    if (esc) {
+        out[(*n)++] = kXbeeEscape;
+        out[(*n)++] = static_cast<uint8_t>(b ^ 0x20u);
+    } else {
+        out[(*n)++] = b;
+    }
+    return true;
 }
 
 }  // namespace
 
 std::size_t xbee_transmit_request(const XbeeTxOptions& opt, const uint8_t* rf, std::size_t rf_len,
                                   uint8_t* out, std::size_t cap) {
-  if (rf_len == 0 || rf_len > kXbeeMaxRfPayload || cap < 1) return 0;
-  const std::size_t length = kXbeeTxOverhead - 4 + rf_len;  // frame data bytes (type .. rf)
-  uint8_t head[16];
-  std::size_t h = 0;
-  head[h++] = static_cast<uint8_t>(length >> 8);
-  head[h++] = static_cast<uint8_t>(length);
-  head[h++] = kXbeeTransmitRequest;
-  head[h++] = opt.frame_id;
-  for (int i = 7; i >= 0; --i) head[h++] = static_cast<uint8_t>(opt.dest64 >> (8 * i));
-  head[h++] = static_cast<uint8_t>(opt.dest16 >> 8);
-  head[h++] = static_cast<uint8_t>(opt.dest16);
-  head[h++] = opt.radius;
-  head[h++] = opt.options;
-  std::size_t n = 0;
-  out[n++] = kXbeeStart;
-  unsigned sum = 0;
-  for (std::size_t i = 0; i < h; ++i) {
-    if (i >= 2) sum += head[i];
-    if (!put(head[i], opt.escaped, out, cap, &n)) return 0;
-  }
-  for (std::size_t i = 0; i < rf_len; ++i) {
-    sum += rf[i];
-    if (!put(rf[i], opt.escaped, out, cap, &n)) return 0;
-  }
-  if (!put(static_cast<uint8_t>(0xFFu - (sum & 0xFFu)), opt.escaped, out, cap, &n)) return 0;
-  return n;
+    if (rf_len == 0 || rf_len > kXbeeMaxRfPayload || cap < 1) return 0;
+    const std::size_t length = kXbeeTxOverhead - 4 + rf_len;  // frame data bytes (type .. rf)
+    uint8_t head[16];
+    std::size_t h = 0;
+    head[h++] = static_cast<uint8_t>(length >> 8);
+    head[h++] = static_cast<uint8_t>(length);
+    head[h++] = kXbeeTransmitRequest;
+    head[h++] = opt.frame_id;
+    for (int i = 7; i >= 0; --i) head[h++] = static_cast<uint8_t>(opt.dest64 >> (8 * i));
+    head[h++] = static_cast<uint8_t>(opt.dest16 >> 8);
+    head[h++] = static_cast<uint8_t>(opt.dest16);
+    head[h++] = opt.radius;
+    head[h++] = opt.options;
+    std::size_t n = 0;
+    out[n++] = kXbeeStart;
+    unsigned sum = 0;
+    for (std::size_t i = 0; i < h; ++i) {
+        if (i >= 2) sum += head[i];
+        if (!put(head[i], opt.escaped, out, cap, &n)) return 0;
+    }
+    for (std::size_t i = 0; i < rf_len; ++i) {
+        sum += rf[i];
+        if (!put(rf[i], opt.escaped, out, cap, &n)) return 0;
+    }
+    if (!put(static_cast<uint8_t>(0xFFu - (sum & 0xFFu)), opt.escaped, out, cap, &n)) return 0;
+    return n;
 }
 
 bool XbeePacker::add(const uint8_t* frame, std::size_t len) {
-  const std::size_t limit =
-      opt_.max_rf_payload < kXbeeMaxRfPayload ? opt_.max_rf_payload : kXbeeMaxRfPayload;
-  if (len == 0 || n_ + len > limit) return false;
-  std::memcpy(rf_ + n_, frame, len);
-  n_ += len;
-  ++frames_;
-  return true;
+    const std::size_t limit =
+        opt_.max_rf_payload < kXbeeMaxRfPayload ? opt_.max_rf_payload : kXbeeMaxRfPayload;
+    if (len == 0 || n_ + len > limit) return false;
+    std::memcpy(rf_ + n_, frame, len);
+    n_ += len;
+    ++frames_;
+    return true;
 }
 
 std::size_t XbeePacker::flush(uint8_t* out, std::size_t cap) {
-  if (n_ == 0) return 0;
-  const std::size_t written = xbee_transmit_request(opt_, rf_, n_, out, cap);
-  if (written == 0) return 0;
-  n_ = 0;
-  frames_ = 0;
-  if (opt_.frame_id != 0) opt_.frame_id = static_cast<uint8_t>(opt_.frame_id == 255 ? 1 : opt_.frame_id + 1);
-  return written;
+    if (n_ == 0) return 0;
+    const std::size_t written = xbee_transmit_request(opt_, rf_, n_, out, cap);
+    if (written == 0) return 0;
+    n_ = 0;
+    frames_ = 0;
+    if (opt_.frame_id != 0)
+        opt_.frame_id = static_cast<uint8_t>(opt_.frame_id == 255 ? 1 : opt_.frame_id + 1);
+    return written;
 }
 
 }  // namespace proto

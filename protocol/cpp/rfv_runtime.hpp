@@ -1,13 +1,86 @@
 // RFV protocol runtime (hand-written, static): the field packing the generated rfv_protocol.hpp
-// uses. Little-endian byte access, the quantisation rule, and the bit packing and size rule
-// of batch messages. C++17, no heap, no exceptions, no hardware headers.
+// uses (as nanopb's generated code uses pb.h): little-endian byte access, the quantisation rule
+// (identical to host/rfv/protocol/codec.py), and the bit packing and size rule of batch
+// messages. C++17, no heap, no exceptions, no hardware headers.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 namespace rfv {
 namespace proto {
+
+namespace detail {
+
+// Little-endian stores and loads.
+inline void put_u8(uint8_t* p, uint8_t v) { p[0] = v; }
+inline void put_u16(uint8_t* p, uint16_t v) {
+    p[0] = static_cast<uint8_t>(v);
+    p[1] = static_cast<uint8_t>(v >> 8);
+}
+inline void put_u32(uint8_t* p, uint32_t v) {
+    p[0] = static_cast<uint8_t>(v);
+    p[1] = static_cast<uint8_t>(v >> 8);
+    p[2] = static_cast<uint8_t>(v >> 16);
+    p[3] = static_cast<uint8_t>(v >> 24);
+}
+inline void put_f32(uint8_t* p, double v) {
+    const float f = static_cast<float>(v);
+    uint32_t u = 0;
+    std::memcpy(&u, &f, sizeof u);
+    put_u32(p, u);
+}
+inline uint8_t get_u8(const uint8_t* p) { return p[0]; }
+inline uint16_t get_u16(const uint8_t* p) {
+    return static_cast<uint16_t>(p[0] | (static_cast<uint16_t>(p[1]) << 8));
+}
+inline uint32_t get_u32(const uint8_t* p) {
+    return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
+           (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);
+}
+inline double get_f32(const uint8_t* p) {
+    const uint32_t u = get_u32(p);
+    float f = 0.0f;
+    std::memcpy(&f, &u, sizeof f);
+    return static_cast<double>(f);
+}
+// Saturating quantisation: round to nearest (ties to even); beyond [lo, hi] -> the nearer
+// end and *sat = true; NaN -> 0 and *sat = true.
+inline int64_t quantise_saturate(double value, double scale, int64_t lo, int64_t hi, bool* sat) {
+    const double r = value / scale;
+    if (std::isnan(r)) {
+        *sat = true;
+        return 0;
+    }
+    const double q = std::nearbyint(r);
+    if (q > static_cast<double>(hi)) {
+        *sat = true;
+        return hi;
+    }
+    if (q < static_cast<double>(lo)) {
+        *sat = true;
+        return lo;
+    }
+    return static_cast<int64_t>(q);
+}
+// Wrapping quantisation: value / scale reduced modulo span (exact fmod), rounded to nearest
+// (ties to even), then brought into [lo, lo + span). Non-finite -> 0 and *sat = true.
+inline int64_t quantise_wrap(double value, double scale, int64_t lo, int64_t span, bool* sat) {
+    const double r = value / scale;
+    if (!std::isfinite(r)) {
+        *sat = true;
+        return 0;
+    }
+    int64_t q = static_cast<int64_t>(std::nearbyint(std::fmod(r, static_cast<double>(span))));
+    if (q < lo) q += span;
+    if (q >= lo + span) q -= span;
+    return q;
+}
+
+}  // namespace detail
+
 namespace batch {
 
 // Width codes of the batch descriptor: 0..14 bits as themselves, 15 for 16 bits.
@@ -41,7 +114,8 @@ public:
     explicit BitWriter(uint8_t* out) : out_(out) {}
     void put(uint32_t value, unsigned width) {
         for (unsigned b = 0; b < width; ++b, ++pos_) {
-            if ((value >> b) & 1u) out_[pos_ >> 3] = static_cast<uint8_t>(out_[pos_ >> 3] | (1u << (pos_ & 7u)));
+            if ((value >> b) & 1u)
+                out_[pos_ >> 3] = static_cast<uint8_t>(out_[pos_ >> 3] | (1u << (pos_ & 7u)));
         }
     }
     std::size_t bits() const { return pos_; }

@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from rfv.protocol import bulk, codec, table, xbee
 from rfv.protocol import generated as g
+from rfv.protocol.payload import STRUCTS
 from rfv.protocol.stream import StreamDecoder
 
 SETTINGS = settings(max_examples=200, deadline=None, derandomize=True,
@@ -170,7 +171,7 @@ def feed_in_pieces(dec, data, pieces):
 
 
 def rebuilt(f):
-    return codec.frame_bytes(f.msg_id, f.seq, g.STRUCTS[f.name].build(f.raw))
+    return codec.frame_bytes(f.msg_id, f.seq, STRUCTS[f.name].build(f.raw))
 
 
 @SETTINGS

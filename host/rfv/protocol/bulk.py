@@ -28,6 +28,8 @@ import numpy as np
 from rfv.protocol import batch as batch_codec
 from rfv.protocol import generated as g
 from rfv.protocol import xbee
+from rfv.protocol.payload import NP_TYPES as _NP_TYPES
+from rfv.protocol.payload import payload_dtype  # noqa: F401 (part of this module's interface)
 from rfv.protocol.crc import CRC_TABLE
 from rfv.protocol.stream import _BATCH_FLAGS_OFFSET, DETECT_WINDOW, RESTART_MASK
 from rfv.protocol.table import telemetry_table
@@ -43,16 +45,7 @@ for _m in g.MESSAGES.values():
         _BATCH[_m.id] = True
         _MIN_LEN[_m.id], _MAX_LEN[_m.id] = _m.min_payload, _m.max_payload
 _TEL = g.MESSAGES["Telemetry"]
-_NP_TYPES = {"u8": "u1", "i8": "i1", "u16": "<u2", "i16": "<i2", "u32": "<u4", "i32": "<i4",
-             "f32": "<f4"}
 
-
-def payload_dtype(spec: g.MessageSpec) -> np.dtype:
-    """numpy dtype of a packed payload (from the generated field specs)."""
-    return np.dtype({"names": [f.name for f in spec.fields],
-                     "formats": [_NP_TYPES[f.type] for f in spec.fields],
-                     "offsets": [f.offset for f in spec.fields],
-                     "itemsize": spec.payload_size})
 
 
 @dataclass

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from rfv.protocol import generated as g
+from rfv.protocol.payload import PARSERS, STRUCTS
 from rfv.protocol.crc import crc16
 
 
@@ -94,7 +95,7 @@ def encode_payload(name: str, **fields: Any) -> tuple[bytes, bool]:
         fname, bit = spec.saturation_flag
         bits_table = next(f.bits for f in spec.fields if f.name == fname)
         raw[fname] = int(raw[fname]) | (1 << g.BITS[bits_table][bit])
-    return g.STRUCTS[name].build(raw), saturated
+    return STRUCTS[name].build(raw), saturated
 
 
 def frame_bytes(msg_id: int, seq: int, payload: bytes) -> bytes:
@@ -111,26 +112,12 @@ def encode_frame(name: str, seq: int, **fields: Any) -> bytes:
     return frame_bytes(g.MESSAGES[name].id, seq, payload)
 
 
-_COMPILED: dict[str, Any] = {}
-
-
-def _parser(name: str):
-    p = _COMPILED.get(name)
-    if p is None:
-        try:
-            p = g.STRUCTS[name].compile()
-        except Exception:  # construct's compiler is an optimisation; the Struct is the definition
-            p = g.STRUCTS[name]
-        _COMPILED[name] = p
-    return p
-
-
 def decode_raw(msg_id: int, payload: bytes) -> dict[str, int | float]:
     """The raw (wire) field values of a payload, parsed with the message's construct Struct."""
     spec = message(msg_id)
     if len(payload) != spec.payload_size:
         raise CodecError(f"{spec.name}: payload of {len(payload)} bytes, expected {spec.payload_size}")
-    c = _parser(spec.name).parse(bytes(payload))
+    c = PARSERS[spec.name].parse(bytes(payload))
     return {f.name: c[f.name] for f in spec.fields}
 
 
