@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
 
 from rfv import __version__
@@ -34,17 +35,67 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt, so that a terminated
+    command runs the same clean-up (temporary outputs removed, child processes stopped, a
+    recording closed)."""
+
+
+_terminated = [False]
+
+
+def terminated() -> bool:
+    """True once SIGTERM has asked this command to end (see _on_sigterm)."""
+    return _terminated[0]
+
+
+def _in_qt_loop(frame) -> bool:
+    """True when `frame` runs inside a Qt event loop (a slot called from app.exec()): Qt would
+    print an exception raised there and go on."""
+    while frame is not None:
+        if frame.f_code.co_name == "run_live" and frame.f_globals.get("__name__") == "rfv.live.window":
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _on_sigterm(signum, frame):
+    _terminated[0] = True
+    if _in_qt_loop(frame):
+        from pyqtgraph.Qt import QtWidgets
+        app = QtWidgets.QApplication.instance()
+        if app is not None:
+            app.closeAllWindows()  # the window closes as if by its close button (recorder too)
+            app.quit()
+            return
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    from rfv import children
+
+    children.from_env()  # started by another rfv command: die with it
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    old_term = None
+    _terminated[0] = False
+    try:
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (main() called from a worker thread)
+        pass
     try:
         status = args.func(args)
+        if terminated():  # a window closed by SIGTERM: the command ended early
+            raise Terminated()
     except RfvError as exc:
         print(f"rfv {args.command}: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"rfv {args.command}: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"rfv {args.command}: interrupted", file=sys.stderr)
         return 130
@@ -55,6 +106,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"rfv {args.command}: {exc}", file=sys.stderr)
         return 2
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
     return int(status or 0)
 
 
