@@ -29,7 +29,8 @@ constexpr std::size_t kCrcSize = 2;     // CRC-16/CCITT-FALSE, little-endian
 constexpr std::size_t kFrameOverhead = 6;
 constexpr std::size_t kMaxPayload = 255;
 constexpr std::size_t kMaxKnownPayload = 255;  // the longest message defined
-constexpr std::size_t kMaxFrameSize = 261;
+constexpr std::size_t kMaxFrameSize = 261;  // a parser's buffer holds any frame
+constexpr std::size_t kMaxFixedFrameSize = 75;  // the longest fixed-size message's frame
 constexpr uint16_t kCrcCheck = 0x29B1;  // CRC of "123456789"
 
 // Link facts (messages.toml [link]; the firmware's default configuration agrees: tests).

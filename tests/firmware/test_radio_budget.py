@@ -59,3 +59,23 @@ def test_one_sample_per_request_would_overflow_the_link(host_library):
     # why the default packs two: one telemetry frame per request needs 108 % of the link
     _, share = _run(xbee_mode=1, xbee_samples_per_frame=1)
     assert share > 1.0
+
+
+def test_api_requests_stay_within_a_zigbee_unicast_when_config_is_read(host_library):
+    """A READ_CONFIG answered mid-stream: the Config frame (the longest fixed-size frame) never
+    shares a request with telemetry beyond the 84 bytes of an unfragmented Zigbee unicast."""
+    from rfv.protocol import codec, xbee
+
+    core = FirmwareCore(xbee_mode=1)
+    period = core.config.period_us
+    out = bytearray()
+    for k in range(1, 400):
+        if k % 37 == 0:
+            cmd = codec.encode_frame("Command", k & 0xFF, code=g.CommandCode.READ_CONFIG, arg=0)
+            core.feed_radio(xbee.receive_packet(cmd, src64=0x0013A20040B5C6D7))  # the laptop's XBee
+        core.tick(k * period, 3 * k, -2 * k)
+        out += core.take_radio_tx()
+    reqs = ApiFrameParser(escaped=False).feed(bytes(out), final=True)
+    frames = StreamDecoder().feed(b"".join(r.rf_data for r in reqs))
+    assert sum(f.name == "Config" for f in frames) >= 9
+    assert max(len(r.rf_data) for r in reqs) <= ZIGBEE_UNICAST_MAX

@@ -13,7 +13,7 @@ proto::XbeeTxOptions xbee_options(const Config& c) {
     o.dest64 = c.xbee_dest_addr;
     o.escaped = c.xbee_mode == 2;  // API mode 2 (AP=2) escapes 0x7E, 0x7D, 0x11, 0x13
     o.max_rf_payload = size_t(c.xbee_samples_per_frame) * (proto::Telemetry::kPayloadSize + proto::kFrameOverhead);
-    if (o.max_rf_payload < proto::kMaxFrameSize) o.max_rf_payload = proto::kMaxFrameSize;
+    if (o.max_rf_payload < proto::kMaxFixedFrameSize) o.max_rf_payload = proto::kMaxFixedFrameSize;
     if (o.max_rf_payload > proto::kXbeeMaxRfPayload) o.max_rf_payload = proto::kXbeeMaxRfPayload;
     return o;
 }
