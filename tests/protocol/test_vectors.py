@@ -22,7 +22,7 @@ from rfv_protocol_testkit import ROOT
 VECTORS = ROOT / "protocol" / "vectors"
 BINS = sorted(VECTORS.glob("*.bin"))
 EXPECTED_NAMES = {"nominal", "saturation", "angle_wrap", "garbage", "seq_wrap_gap", "messages",
-                  "restart", "xbee_tx", "xbee_tx_escaped", "nominal_rx90_lossy",
+                  "restart", "batch", "xbee_tx", "xbee_tx_escaped", "nominal_rx90_lossy",
                   *(f"{src}_{form}" for src in ("nominal", "garbage", "restart")
                     for form in ("rx90", "rx80", "rx81", "rx90_escaped"))}
 

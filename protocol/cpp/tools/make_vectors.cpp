@@ -18,6 +18,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "rfv_batch.hpp"
 #include "rfv_frame.hpp"
 
 using namespace rfv::proto;
@@ -60,8 +61,9 @@ struct Row {
     double t_board, sigma, gamma, alpha, theta1, theta2, wx, wy, wz, sigma_dot, alpha_dot, yF_dot,
         sigma_dot_odom;
     unsigned flags;
-    long long index;  // board time in telemetry periods (the table's `index` for Telemetry rows)
-    bool unresolved;  // the construction made the step into this row inconsistent (time vs seq)
+    long long index;       // Telemetry rows: board time in periods; batch rows: the sample index sent
+    long long decimation;  // k of the batch that carried the row (1: a Telemetry frame)
+    bool unresolved;       // the construction made the step into this row inconsistent (time vs seq)
 };
 
 struct Scenario {
@@ -87,6 +89,45 @@ struct Scenario {
     void telemetry(const Telemetry& t) {
         const std::vector<uint8_t> f = frame(t);
         append(f.data(), f.size());
+        rows.push_back(expected(t));
+        next_unresolved = false;
+        ++seq;
+        ++frames;
+    }
+
+    // Adds a sample to the batch encoder (its expected row waits for the batch's seq); a batch
+    // the encoder closes is sent, or lost on the way if lose_next is set.
+    TelemetryBatchEncoder batch{100};
+    std::size_t pending_from = 0;  // first row of the pending batch
+    bool lose_next = false;
+    void batch_sample(const Telemetry& t, uint32_t index, uint8_t k) {
+        if (!batch.add(t, index, k)) {
+            finish_batch();
+            batch.add(t, index, k);
+        }
+        Row r = expected(t);
+        r.index = index;
+        r.decimation = k;
+        rows.push_back(r);
+    }
+    void finish_batch() {
+        if (batch.empty()) return;
+        uint8_t buf[TelemetryBatchEncoder::kMaxFrameSize];
+        const std::size_t n = batch.finish(static_cast<uint8_t>(seq), buf, sizeof buf);
+        if (lose_next) {  // the frame is lost: its rows never arrive, its seq is a gap
+            rows.resize(pending_from);
+            lose_next = false;
+            skip(1);
+            return;
+        }
+        append(buf, n);
+        for (std::size_t i = pending_from; i < rows.size(); ++i) rows[i].seq = seq;
+        pending_from = rows.size();
+        ++seq;
+        ++frames;
+    }
+
+    Row expected(const Telemetry& t) const {
         Row r{};
         bool sat = false;
         r.seq = seq;
@@ -109,10 +150,8 @@ struct Scenario {
         const long long ticks = std::llround(r.t_board / Telemetry::t_board_scale);
         r.index = (ticks + TelemetryBatchLayout::kTimeStep / 2) / TelemetryBatchLayout::kTimeStep;
         r.unresolved = next_unresolved;
-        next_unresolved = false;
-        rows.push_back(r);
-        ++seq;
-        ++frames;
+        r.decimation = 1;
+        return r;
     }
 
     template <class Msg>
@@ -380,6 +419,29 @@ Scenario restart() {
     return s;
 }
 
+// TelemetryBatch frames (100-byte budget) of the nominal motion from a board up for 6 s: every
+// sample for 1.2 s, one batch lost on the way, a Status between batches, then every 2nd sample
+// (declared decimation: not sent, not lost).
+Scenario batches() {
+    Scenario s;
+    s.name = "batch";
+    s.seq = 10;
+    uint32_t index = 3000;
+    for (int k = 0; k < 900; ++k) {
+        const uint8_t dec = k < 600 ? 1 : 2;
+        const double t_board = 0.002 + index * kPeriod;
+        if (k == 300) s.lose_next = true;  // the batch open at sample 300 is lost
+        if (k == 450) {
+            s.finish_batch();
+            s.message(status(t_board));
+        }
+        s.batch_sample(motion(t_board - 6.0, t_board, kFresh), index, dec);
+        index += dec;
+    }
+    s.finish_batch();
+    return s;
+}
+
 Scenario messages() {
     Scenario s;
     s.name = "messages";
@@ -473,18 +535,18 @@ std::string csv(const Scenario& s) {
         long long lost = 0;  // samples lost before the row: the periods its board time skipped
         if (r.unresolved) {
             lost = -1;
-        } else if (prev != nullptr && prev->boot == r.boot && r.index > prev->index + 1) {
-            lost = r.index - prev->index - 1;
+        } else if (prev != nullptr && prev->boot == r.boot && r.index > prev->index + r.decimation) {
+            lost = (r.index - prev->index) / r.decimation - 1;  // skipped by the decimation: not lost
         }
         prev = &r;
         char buf[1024];
         std::snprintf(buf, sizeof buf,
                       "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
-                      "%u,%u,%u,%u,%u,%u,%u,%lld,%lld,%lld,%d,1\n",
+                      "%u,%u,%u,%u,%u,%u,%u,%lld,%lld,%lld,%d,%lld\n",
                       r.seq, r.t_board, r.sigma, r.gamma, r.alpha, r.theta1, r.theta2, r.wx, r.wy, r.wz,
                       r.sigma_dot, r.alpha_dot, r.yF_dot, r.sigma_dot_odom, r.flags, r.flags & 1u,
                       (r.flags >> 1) & 1u, (r.flags >> 2) & 1u, (r.flags >> 3) & 1u, (r.flags >> 4) & 1u,
-                      (r.flags >> 5) & 1u, r.boot, r.index, lost, r.unresolved ? 1 : 0);
+                      (r.flags >> 5) & 1u, r.boot, r.index, lost, r.unresolved ? 1 : 0, r.decimation);
         out += buf;
     }
     return out;
@@ -505,6 +567,13 @@ bool check_plain(const Scenario& s, std::string* counts) {
             if (p.decode_as(&t)) {
                 ok = ok && rows < s.rows.size() && static_cast<uint8_t>(s.rows[rows].seq) == f.seq;
                 ++rows;
+            } else if (f.msg_id == TelemetryBatch::kId) {
+                ok = ok && decode_batch<TelemetryBatchLayout>(
+                               f.payload, f.len, [&](uint32_t index, uint32_t, const Telemetry&) {
+                                   ok = ok && rows < s.rows.size() && s.rows[rows].index == index &&
+                                        static_cast<uint8_t>(s.rows[rows].seq) == f.seq;
+                                   ++rows;
+                               });
             } else {
                 ++lines;
             }
@@ -531,7 +600,7 @@ int main(int argc, char** argv) {
     }
     const std::string dir = argv[1];
     std::vector<Scenario> all = {nominal(),      saturation(), angle_wrap(), garbage(),
-                                 seq_wrap_gap(), messages(),   restart()};
+                                 seq_wrap_gap(), messages(),   restart(),    batches()};
     int status_code = 0;
     for (const Scenario& s : all) {
         std::string counts;
