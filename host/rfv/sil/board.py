@@ -2,7 +2,8 @@
 core (host build of firmware/core via rfv.firmware.core.FirmwareCore) and the XBee pair
 (rfv.sil.radio), advanced one 2 ms period at a time.
 
-Per period [t_{n-1}, t_n] (board time, s; the core sees now_us = round(t * 1e6)):
+Per period [t_{n-1}, t_n] (board time, s; the core sees now_us and edge stamps from the board's
+cycle counter, rfv.sil.sensors.timing: quantised, with interrupt latencies):
 
 1. the plant integrates the period in RK4 sub-steps (truth at the sub-step nodes);
 2. the VN-100 produces what it transmits in the period; every chunk is fed to the core when its
@@ -32,11 +33,30 @@ from rfv.sil import plant as plant_mod
 from rfv.sil.radio import LinkFaults, XbeePair
 from rfv.sil.sensors.encoder import EncoderPlan, QuadratureEncoder
 from rfv.sil.sensors.frames import check_rotation
-from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Sim
+from rfv.sil.sensors.timing import BoardClock, BoardTiming
+from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Noise, Vn100Setup, Vn100Sim
 from rfv.model.params import Params
+from rfv.protocol.generated import BITS, FaultKind
 
 PERIOD_S = 0.002
 XBEE_MODES = {"transparent": 0, "api": 1, "api-escaped": 2}  # firmware rfv_config.xbee_mode
+RESET_FLAGS = {name: 1 << bit for name, bit in BITS["ResetFlags"].items()}
+
+
+def fault_record(kind: FaultKind, n: int) -> dict:
+    """A plausible fault record (rfv_board_health fields) for an exception of ``kind`` in tick
+    ``n``: the SCB fault status registers as the handler reads them (ARMv7-M ARM B3.2.15-B3.2.18)
+    and a stacked PC/LR inside the firmware's flash."""
+    pc, lr = 0x08001000 + 4 * (n % 1024), 0x08000F01
+    if kind == FaultKind.BUS_FAULT:  # precise data bus error, BFAR valid
+        return dict(fault_kind=kind, fault_cfsr=0x8200, fault_hfsr=0, fault_addr=0x60000000, fault_pc=pc, fault_lr=lr)
+    if kind == FaultKind.MEM_MANAGE:  # data access violation, MMFAR valid
+        return dict(fault_kind=kind, fault_cfsr=0x82, fault_hfsr=0, fault_addr=0x00000000, fault_pc=pc, fault_lr=lr)
+    if kind == FaultKind.USAGE_FAULT:  # divide by zero
+        return dict(fault_kind=kind, fault_cfsr=0x02000000, fault_hfsr=0, fault_pc=pc, fault_lr=lr)
+    if kind == FaultKind.HARD_FAULT:  # escalated (FORCED)
+        return dict(fault_kind=kind, fault_cfsr=0x0400, fault_hfsr=0x40000000, fault_pc=pc, fault_lr=lr)
+    return dict(fault_kind=kind)
 
 
 @dataclass
@@ -61,8 +81,14 @@ class BoardConfig:
     rf_packet_max: int = 84
     encoder_offsets: tuple[int, int] = (0, 0)
     glitches: list = field(default_factory=list)  # (wheel 1|2, t [s], counts, spike)
-    resets: list = field(default_factory=list)  # board (MCU) reset times [s]
+    resets: list = field(default_factory=list)  # board (MCU) resets: t [s], or (t, FaultKind name)
+    # VN-100 power-on state and wiring; None: already set up (and saved) at the firmware's
+    # ins_baud, wired on port 1. Vn100Setup() is a sensor from the factory (115200 baud).
+    vn_setup: Vn100Setup | None = None
+    clock_source: int = 0  # ClockSource the board reports (1: HSE failed, running on the HSI)
+    stuck_wheels: tuple = ()  # wheels (1, 2) whose encoder counter never moves (unplugged)
     use_edges: bool = True
+    timing: BoardTiming = field(default_factory=BoardTiming)  # the board's time base (sensors/timing.py)
     block: int = 25  # periods integrated ahead at once (1 in real time for the lowest latency)
     parallel_physics: bool = False  # integrate the plant in a child process (rfv.sil.physics_worker)
     scenario: str | None = None  # name of the scenario this was made from (Scenario.board_config)
@@ -101,8 +127,10 @@ class SimBoard:
             from rfv.firmware.tickfile import RecordingCore
             self.core = RecordingCore(self.core_obj, writer)
         self.plant = plant_mod.Plant(p, cfg.s0, cfg.body_inputs, period_s=self.period, substeps=cfg.substeps)
+        vs = cfg.vn_setup if cfg.vn_setup is not None else Vn100Setup.configured(self.fw_config.ins_baud)
         self.vn = Vn100Sim(noise=cfg.vn_noise, mounting=mount, seed=cfg.seed, faults=cfg.vn_faults,
-                           baud=self.fw_config.ins_baud)
+                           baud=vs.power_on_baud, port=vs.port, checksum=vs.checksum)
+        self.vn.line_baud = self.core.ins_uart_baud()
         cpr = self.fw_config.enc_cpr
         self.enc = [QuadratureEncoder(cpr, self.fw_config.enc1_dir, cfg.encoder_offsets[0]),
                     QuadratureEncoder(cpr, self.fw_config.enc2_dir, cfg.encoder_offsets[1])]
@@ -118,8 +146,12 @@ class SimBoard:
         self.cts_waits = 0  # periods in which CTS held the UART back
         self._radio_credit = 0.0
         self._boot_t = 0.0  # board time [s] of the MCU's boot (the core's clock starts there)
+        self.clock = BoardClock(cfg.timing, cfg.seed)
         self._host_in = bytearray()
-        self.resets = sorted(cfg.resets)
+        self.resets = sorted((r, None) if isinstance(r, (int, float)) else (float(r[0]), r[1])
+                             for r in cfg.resets)
+        self.fault_record: dict = {}  # the simulated no-init RAM: fault record kept across resets
+        self._set_board_health(RESET_FLAGS["power_on"] | RESET_FLAGS["pin"])
         self.block = max(1, int(cfg.block))
         self._rows: list = []
         self._ahead: list = []  # (t0, t1, blocks, nodes) integrated, not yet given to the VN-100
@@ -157,11 +189,24 @@ class SimBoard:
         """Bytes the host wrote to its serial port (delivered at the next period)."""
         self._host_in += data
 
-    def _reset_board(self, now: float) -> None:
+    def _set_board_health(self, reset_flags: int) -> None:
+        self.core.set_board_health(reset_flags=reset_flags, clock_source=self.cfg.clock_source,
+                                   **self.fault_record)
+
+    def _reset_board(self, now: float, fault: str | None = None) -> None:
         """MCU reset: the core reboots, its clock and the timers' counters restart at 0 (the radio
-        UART's queue is lost); the VN-100 keeps power and its configuration."""
+        UART's queue is lost); the VN-100 keeps power and its configuration. ``fault``: a
+        FaultKind name: the run ended in that exception, whose handler kept a fault record in
+        no-init RAM and reset the MCU (WATCHDOG: no handler ran, the watchdog reset it)."""
         self.core.reset()
+        flags = RESET_FLAGS["pin"]
+        if fault is not None:
+            kind = FaultKind[fault]
+            flags = RESET_FLAGS["iwdg"] if kind == FaultKind.WATCHDOG else RESET_FLAGS["software"]
+            self.fault_record = fault_record(kind, self.n)
+        self._set_board_health(flags)
         self._boot_t = now - self.period  # the MCU clock restarts; its first tick comes one period later
+        self.clock = BoardClock(self.cfg.timing, self.cfg.seed + 1 + self.n)
         for k in range(2):
             e = self.enc[k]
             th = self.last_row[self._ith[k]]  # the last tick
@@ -214,9 +259,9 @@ class SimBoard:
             self._plan_block()
         rows = self._rows.pop(0)
         t1 = rows[-1][0]
-        if self.resets and self.resets[0] <= t1:
-            self.resets.pop(0)
-            self._reset_board(t1)
+        if self.resets and self.resets[0][0] <= t1:
+            _, fault = self.resets.pop(0)
+            self._reset_board(t1, fault)
         core, vn = self.core, self.vn
         boot = self._boot_t
         chunks = vn.deliver(t1)
@@ -231,11 +276,20 @@ class SimBoard:
         else:
             c1, e1 = self._enc_plans[0].sample()
             c2, e2 = self._enc_plans[1].sample()
+        if self.cfg.stuck_wheels:
+            if not hasattr(self, "_stuck"):
+                self._stuck = {1: (c1, e1), 2: (c2, e2)}
+            if 1 in self.cfg.stuck_wheels:
+                c1, e1 = self._stuck[1]
+            if 2 in self.cfg.stuck_wheels:
+                c2, e2 = self._stuck[2]
         if boot:
             e1 = (e1[0], (e1[1] - int(round(boot * 1e9))) % (1 << 32))
             e2 = (e2[0], (e2[1] - int(round(boot * 1e9))) % (1 << 32))
-        now_us = int((t1 - boot) * 1e6 + 0.5)
-        edges = (e1, e2) if self.cfg.use_edges else None
+        clock = self.clock
+        now_us, edges = clock.tick(t1 - boot, (e1, e2))
+        if not self.cfg.use_edges:
+            edges = None
         self._radio_credit += self.radio_bytes_per_tick
         n_take = int(self._radio_credit)
         if self.cfg.honour_cts:
@@ -245,19 +299,22 @@ class SimBoard:
                 self.cts_waits += 1
         if self.writer is None and not self.tick_by_tick:
             # one C call for the period (rfv_board_period: the same core calls, in the order below)
-            tx, out = core.period([(int((tc - boot) * 1e6 + 0.5), data) for tc, data in chunks], rx,
+            tx, out = core.period([(min(clock.now_us(tc - boot), now_us), data) for tc, data in chunks], rx,
                                   now_us, c1, c2, edges, n_take)
         else:
             if chunks:
                 feed, poll = core.feed_ins, core.poll
                 for tc, data in chunks:
                     feed(data)
-                    poll(int((tc - boot) * 1e6 + 0.5))
+                    poll(min(clock.now_us(tc - boot), now_us))  # polls precede the tick's read
             if rx:
                 core.feed_radio(rx)
             core.tick(now_us, c1, c2, edges)
             tx = core.take_ins_tx()
             out = core.take_radio_tx(n_take) if n_take else b""
+        vn.line_baud = core.ins_uart_baud()  # the baud the board's VN-100 UART runs at now
+        if core.take_fault_clear():
+            self.fault_record = {}
         if tx:
             vn.receive(tx, t1)
         self._radio_credit -= len(out)
