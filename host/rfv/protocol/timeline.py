@@ -10,11 +10,12 @@ consecutive received rows (within one boot segment):
 * otherwise (Telemetry frames): the board-time step is `d16 + m 65536` units, d16 the step modulo
   65536. With the host receive clock (`t_host`, captures and live links have it) m is the number of
   wraps that brings the step nearest the host's elapsed time, accepted only if the two then agree
-  within HOST_TOLERANCE_S; without it m = 0 (the step is taken under 6.5536 s). The reading is then
-  checked against `seq`: the frames sent over the step (each period one Telemetry frame, about one
-  Status frame a second, a few others) must be congruent to the seq step modulo 256. A step that
-  passes gives the exact number of frames sent (the seq step unwrapped) and the samples lost
-  (periods - 1). A step that fails is *unresolved*: the row is flagged (`unresolved` = 1, `lost` =
+  within HOST_TOLERANCE_S; without it m = 0 (the step is taken under 6.5536 s) and the reading is
+  checked against `seq`: the frames sent over the step (each period one Telemetry frame, up to
+  OTHER_FRAMES_PER_SECOND status frames a second, a few others) must be congruent to the seq step
+  modulo 256. A step that passes gives the samples lost (periods - 1) and, when the frame count
+  is unambiguous, the exact number of frames sent (the seq step unwrapped; otherwise the shortest
+  seq step). A step that fails is *unresolved*: the row is flagged (`unresolved` = 1, `lost` =
   -1), its board time and seq continue by the shortest step the frames allow (the frames' own
   reading), and decoders warn. A guessed gap is never reported as a measured one.
 
@@ -39,10 +40,10 @@ SPAN16 = TIME_FIELD.span
 SPAN32 = 1 << 32
 #: the host clock and the board clock must agree this well over a gap for it to be resolved
 HOST_TOLERANCE_S = 1.0
-#: frames other than Telemetry and Status the board may send in a gap (Ack, Config, ...)
+#: frames the board may send in a gap besides one Telemetry frame a period: up to this many a
+#: second (Status and the other once-a-second status messages) plus a few (Ack, Config, ...)
+OTHER_FRAMES_PER_SECOND = 8
 OTHER_FRAMES_SLACK = 4
-#: telemetry periods per Status frame (Status about once a second)
-PERIODS_PER_STATUS = 500
 
 
 @dataclass
@@ -116,12 +117,15 @@ class Timeline:
         host_ok = ~have_host | (np.abs(ticks * TIME_SCALE - np.where(have_host, dth, 0.0)) <= HOST_TOLERANCE_S)
         periods = (ticks + TIME_STEP // 2) // TIME_STEP
         lo = periods
-        hi = lo + periods // PERIODS_PER_STATUS + 1 + OTHER_FRAMES_SLACK
+        seconds = ticks * TIME_SCALE
+        hi = lo + np.ceil(seconds * OTHER_FRAMES_PER_SECOND).astype(np.int64) + 1 + OTHER_FRAMES_SLACK
         n_frames = lo + (d8 - lo) % 256
         seq_ok = n_frames <= hi
-        ok = host_ok & seq_ok
+        # with the host clock the board time (and so the samples lost) is known when the two
+        # clocks agree; without it the seq check is what confirms the step under one wrap
+        ok = np.where(have_host, host_ok, seq_ok)
         short_seq = np.where(d8 == 0, 256, d8)
-        seq_step = np.where(ok, n_frames, short_seq)
+        seq_step = np.where(ok & seq_ok, n_frames, short_seq)
         lost = np.where(ok, np.maximum(periods - 1, 0), -1)
         unresolved = ~ok
         # batch steps: exact
