@@ -11,7 +11,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-DEFINITION_SHA256 = "f9497e22696535c1a8f4a8bdcc2b1b5737490410bfc4e96df749f8f521f0e86c"
+DEFINITION_SHA256 = "70aa98e7c07cfbe907415351cb66b734a5ceb3ec246c731fa3507f80fc9a6c98"
 PROTOCOL_VERSION = 1
 SYNC = 0xA5
 HEADER_SIZE = 4  # sync, len, msg_id, seq
@@ -761,6 +761,85 @@ MESSAGES: dict[str, MessageSpec] = {
         min_payload=69,
         max_payload=69,
     ),
+    "LinkStatus": MessageSpec(
+        name="LinkStatus",
+        id=0x04,
+        direction="board_to_host",
+        doc="Sent right after Status (about once a second) while the telemetry goes out in TelemetryBatch frames: what became of every telemetry sample since boot, the declared decimation and the XBee's transmit statuses.",
+        fields=(
+            FieldSpec(
+                name="samples_taken", type="u32", offset=0, size=4,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='telemetry samples computed while streaming (one per period)',
+            ),
+            FieldSpec(
+                name="samples_not_sent", type="u32", offset=4, size=4,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples left out by the declared decimation (only every k-th is sent)',
+            ),
+            FieldSpec(
+                name="samples_queued", type="u32", offset=8, size=4,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples in batch frames put in the radio TX queue',
+            ),
+            FieldSpec(
+                name="samples_dropped", type="u32", offset=12, size=4,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='samples in batch frames dropped at the MCU: the radio TX queue was full',
+            ),
+            FieldSpec(
+                name="samples_sent", type="u32", offset=16, size=4,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=4294967295, span=4294967296, enum=None, bits=None,
+                doc='queued samples whose frame left the TX queue for the radio UART',
+            ),
+            FieldSpec(
+                name="tx_status_ok", type="u16", offset=20, size=2,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc="XBee 0x8B transmit statuses 'delivered' (saturating count)",
+            ),
+            FieldSpec(
+                name="tx_status_failed", type="u16", offset=22, size=2,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='XBee 0x8B transmit statuses with a failure (saturating count)',
+            ),
+            FieldSpec(
+                name="decimation", type="u8", offset=24, size=1,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='declared decimation k now (every k-th sample is sent)',
+            ),
+            FieldSpec(
+                name="batch_pending", type="u8", offset=25, size=1,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=255, span=256, enum=None, bits=None,
+                doc='samples in the batch being filled (not yet queued)',
+            ),
+            FieldSpec(
+                name="queue_bytes", type="u16", offset=26, size=2,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='bytes waiting in the radio TX queue',
+            ),
+            FieldSpec(
+                name="rf_payload", type="u16", offset=28, size=2,
+                scale=None, unit='', wrap=False, unwrap=None,
+                raw_min=0, raw_max=65535, span=65536, enum=None, bits=None,
+                doc='RF data bytes per packet the batches are sized for (link_rf_payload)',
+            ),
+        ),
+        payload_size=30,
+        frame_size=36,
+        saturation_flag=None,
+        min_payload=30,
+        max_payload=30,
+    ),
 }
 MESSAGES_BY_ID: dict[int, MessageSpec] = {m.id: m for m in MESSAGES.values()}
 
@@ -771,3 +850,4 @@ HEALTH_ID = 0x05
 COMMAND_ID = 0x10
 ACK_ID = 0x11
 CONFIG_ID = 0x12
+LINKSTATUS_ID = 0x04
