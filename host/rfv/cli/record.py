@@ -39,15 +39,11 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-class _Stop(Exception):
-    pass
-
-
 def run(args) -> int:
     from rfv.capture import CaptureWriter
     from rfv.capture.continuity import BoardContinuity
     from rfv.transport.events import LinkEvent
-    from rfv.live.window import WRONG_BAUD_BYTES, wrong_baud_message
+    from rfv.transport.wrong_baud import WRONG_BAUD_BYTES, wrong_baud_message
     from rfv.protocol.stream import StreamDecoder
 
     if not args.output.endswith(".mcap"):
@@ -79,9 +75,14 @@ def run(args) -> int:
     for event in pending:
         writer.write_event(event)
 
-    def on_term(signum, frame):
-        raise _Stop()
-    old_term = signal.signal(signal.SIGTERM, on_term)
+    # SIGTERM and Ctrl-C end the loop after the read in progress has been recorded and
+    # decoded (an exception raised from the handler could land between the two)
+    signalled: list[int] = []
+
+    def on_signal(signum, frame):
+        signalled.append(signum)
+    old_term = signal.signal(signal.SIGTERM, on_signal)
+    old_int = signal.signal(signal.SIGINT, on_signal)
     decoder = StreamDecoder()
     start = time.monotonic()
     last_line = start
@@ -91,7 +92,7 @@ def run(args) -> int:
     show = sys.stderr.isatty() and not args.quiet
     try:
         try:
-            while args.duration is None or time.monotonic() - start < args.duration:
+            while (args.duration is None or time.monotonic() - start < args.duration) and not signalled:
                 data = port.read()
                 if data:
                     t_ns = port.receive_ns
@@ -117,7 +118,9 @@ def run(args) -> int:
                     print(f"\r{now - start:7.1f} s  {port.bytes_received} bytes  "
                           f"{decoder.frames} frames  {decoder.crc_failures} CRC failures  "
                           f"{decoder.seq_gaps} lost", end="", file=sys.stderr)
-        except (KeyboardInterrupt, _Stop):
+        except KeyboardInterrupt:
+            stopped_by = "signal"
+        if signalled:
             stopped_by = "signal"
         port.close()
         writer.close()
@@ -126,6 +129,7 @@ def run(args) -> int:
         raise
     finally:
         signal.signal(signal.SIGTERM, old_term)
+        signal.signal(signal.SIGINT, old_int)
         if show:
             print(file=sys.stderr)
     elapsed = time.monotonic() - start
