@@ -26,7 +26,7 @@ def register(subparsers) -> None:
     from rfv.sil.scenarios import SCENARIOS
 
     p = subparsers.add_parser("sil", help="run the simulated board onto a pseudo-terminal (or a file)",
-                              description=__doc__.splitlines()[0])
+                              description=" ".join(__doc__.split("\n\n")[0].split()))
     p.add_argument("--scenario", default="yaw-kick", choices=sorted(SCENARIOS),
                    help="what the vehicle does (default yaw-kick): " +
                         "; ".join(f"{n}: {s.doc}" for n, s in sorted(SCENARIOS.items())))
@@ -61,6 +61,8 @@ def register(subparsers) -> None:
     for opt, dest, what in IC_OPTIONS:
         p.add_argument(opt, dest=dest, type=float, default=None, metavar="VALUE",
                        help=f"initial {what} (default: the scenario's)")
+    from rfv.cli import _faults
+    _faults.add_options(p)
     p.set_defaults(func=run)
 
 
@@ -85,6 +87,8 @@ def board_config_from_args(args):
 
     faults = board_keywords(getattr(args, "inject", []))
     firmware = faults.pop("firmware", None)
+    from rfv.cli import _faults
+    faults = _faults.merge(_faults.board_fields(args), faults)
     from rfv.sil.sensors.vn100 import Vn100Setup
 
     # the VN-100 as it comes from the factory (115200 baud): what a first contact meets
