@@ -11,13 +11,13 @@ u = (pulse - 1000 us) / 1000 us in [0, 1]; T = kT w^2.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from rfv.errors import RfvError
+from rfv.tomlfile import read_toml
 
 DEFAULT_AIRFRAME = Path(__file__).with_name("airframe.toml")
 PULSE_MIN_US = 1000
@@ -62,12 +62,7 @@ class Airframe:
 
 def load_airframe(path: str | Path = DEFAULT_AIRFRAME) -> Airframe:
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise RfvError(f"{path}: no such airframe file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise RfvError(f"{path}: not a TOML file ({str(exc).splitlines()[0]})") from None
+    data = read_toml(path, "airframe file")
     rotors = data.get("rotor", [])
     if len(rotors) != 4:
         raise RfvError(f"{path}: needs exactly 4 [[rotor]] tables, found {len(rotors)}")

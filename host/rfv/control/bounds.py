@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import itertools
 import random
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from rfv.errors import RfvError
+from rfv.tomlfile import read_toml
 from rfv.model.params import KEYS, Params
 
 DEFAULT_BOUNDS = Path(__file__).with_name("bounds.toml")
@@ -62,12 +62,7 @@ def load_bounds(path: str | Path = DEFAULT_BOUNDS, params: Params | None = None)
     """The parameter bounds of a file (either kind; ``rfv identify``'s needs ``params``, the set it
     was identified for)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise RfvError(f"{path}: no such bounds file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise RfvError(f"{path}: not a TOML file ({str(exc).splitlines()[0]})") from None
+    data = read_toml(path, "bounds file")
     table = data.get("coefficients")
     if not isinstance(table, dict) or not table:
         raise RfvError(f"{path}: no [coefficients.NAME] tables")

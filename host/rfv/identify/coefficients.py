@@ -13,7 +13,6 @@ instead (``identifiable = false``). The file format is documented in docs/identi
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -21,6 +20,7 @@ from typing import Callable
 import numpy as np
 
 from rfv.errors import RfvError
+from rfv.tomlfile import read_toml
 from rfv.model.params import KEYS, Params
 
 FORMAT_VERSION = 1
@@ -179,14 +179,7 @@ def load_coefficients(path: str | Path) -> dict[str, dict]:
     "identifiable", "term"}. Raises RfvError naming the file and what is wrong (missing table or
     key, lower > value or value > upper, unknown format version)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise RfvError(f"{path}: no such coefficients file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise RfvError(f"{path}: not a TOML file ({str(exc).splitlines()[0]})") from None
-    except OSError as exc:
-        raise RfvError(f"{path}: cannot read coefficients file: {exc.strerror}") from None
+    data = read_toml(path, "coefficients file")
     if data.get("format") != FORMAT_VERSION:
         raise RfvError(f"{path}: coefficients format {data.get('format')!r}, this version reads {FORMAT_VERSION}")
     table = data.get("coefficients")
