@@ -64,6 +64,25 @@ def _rhs(c, y, u, out):
 
 
 @njit(cache=True)
+def _rk4_update(c, y, u, dt, k1, k2, k3, k4, tmp):
+    """One classical RK4 step of dt [s] on y in place; k1 must already hold rhs(y) (the caller
+    computes it, so a caller that needs the rate at each node gets it for free)."""
+    h2 = 0.5 * dt
+    for i in range(NS):
+        tmp[i] = y[i] + h2 * k1[i]
+    _rhs(c, tmp, u, k2)
+    for i in range(NS):
+        tmp[i] = y[i] + h2 * k2[i]
+    _rhs(c, tmp, u, k3)
+    for i in range(NS):
+        tmp[i] = y[i] + dt * k3[i]
+    _rhs(c, tmp, u, k4)
+    d6 = dt / 6.0
+    for i in range(NS):
+        y[i] = y[i] + d6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+
+
+@njit(cache=True)
 def _rk4_one(c, s0, u, dt, n_out, sub, out):
     """n_out - 1 output intervals of ``sub`` RK4 steps of dt each; out[k] = state at k sub dt."""
     y = s0.copy()
@@ -72,23 +91,11 @@ def _rk4_one(c, s0, u, dt, n_out, sub, out):
     k3 = np.empty(NS)
     k4 = np.empty(NS)
     tmp = np.empty(NS)
-    h2 = 0.5 * dt
-    d6 = dt / 6.0
     out[0, :] = y
     for k in range(1, n_out):
         for _ in range(sub):
             _rhs(c, y, u, k1)
-            for i in range(NS):
-                tmp[i] = y[i] + h2 * k1[i]
-            _rhs(c, tmp, u, k2)
-            for i in range(NS):
-                tmp[i] = y[i] + h2 * k2[i]
-            _rhs(c, tmp, u, k3)
-            for i in range(NS):
-                tmp[i] = y[i] + dt * k3[i]
-            _rhs(c, tmp, u, k4)
-            for i in range(NS):
-                y[i] = y[i] + d6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+            _rk4_update(c, y, u, dt, k1, k2, k3, k4, tmp)
         out[k, :] = y
 
 
@@ -116,21 +123,9 @@ def _rk4_nodes(c, s0, dt, n, states, rates, trig):
     k3 = np.empty(NS)
     k4 = np.empty(NS)
     tmp = np.empty(NS)
-    h2 = 0.5 * dt
-    d6 = dt / 6.0
     _rhs(c, y, u, k1)
     for j in range(n):
-        for i in range(NS):
-            tmp[i] = y[i] + h2 * k1[i]
-        _rhs(c, tmp, u, k2)
-        for i in range(NS):
-            tmp[i] = y[i] + h2 * k2[i]
-        _rhs(c, tmp, u, k3)
-        for i in range(NS):
-            tmp[i] = y[i] + dt * k3[i]
-        _rhs(c, tmp, u, k4)
-        for i in range(NS):
-            y[i] = y[i] + d6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+        _rk4_update(c, y, u, dt, k1, k2, k3, k4, tmp)
         states[j, :] = y
         _rhs(c, y, u, k1)
         rates[j, :] = k1
