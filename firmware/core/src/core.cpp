@@ -5,6 +5,14 @@
 
 namespace rfv {
 
+// The driver's InsState is sent as the protocol's (Status.ins_state, a plain cast below): the
+// values must be the generated enum's, value for value.
+static_assert(uint8_t(InsState::Configuring) == uint8_t(proto::InsState::CONFIGURING));
+static_assert(uint8_t(InsState::Ok) == uint8_t(proto::InsState::OK));
+static_assert(uint8_t(InsState::NotAnswering) == uint8_t(proto::InsState::NOT_ANSWERING));
+static_assert(uint8_t(InsState::ConfigRejected) == uint8_t(proto::InsState::CONFIG_REJECTED));
+static_assert(uint8_t(InsState::RateExceedsBaud) == uint8_t(proto::InsState::RATE_EXCEEDS_BAUD));
+
 namespace {
 constexpr double kTwoPi = 6.28318530717958647692;
 
