@@ -41,7 +41,7 @@ set(RFV_CORE_SOURCES
 )
 
 function(rfv_core_target name type)
-  add_library(${name} ${type} ${RFV_CORE_SOURCES} boards/hosted/core_c_api.cpp)
+  add_library(${name} ${type} ${RFV_CORE_SOURCES} boards/hosted/core_c_api.cpp boards/hosted/air_module.cpp)
   target_include_directories(${name} PUBLIC core/include ${RFV_PROTOCOL_DIR})
   target_compile_options(${name} PRIVATE ${RFV_WARNINGS} $<$<COMPILE_LANGUAGE:CXX>:${RFV_CXX_FLAGS}>)
 endfunction()
@@ -52,7 +52,7 @@ if(CMAKE_CROSSCOMPILING)
 else()
   rfv_core_target(rfv_core_static STATIC)
   set_target_properties(rfv_core_static PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  add_library(rfv_core SHARED ${RFV_CORE_SOURCES} boards/hosted/core_c_api.cpp)
+  add_library(rfv_core SHARED ${RFV_CORE_SOURCES} boards/hosted/core_c_api.cpp boards/hosted/air_module.cpp)
   target_include_directories(rfv_core PUBLIC core/include ${RFV_PROTOCOL_DIR})
   target_compile_options(rfv_core PRIVATE ${RFV_WARNINGS} $<$<COMPILE_LANGUAGE:CXX>:${RFV_CXX_FLAGS}>)
   set_target_properties(rfv_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON

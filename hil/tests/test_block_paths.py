@@ -100,19 +100,40 @@ def test_plant_advance_many_equals_advance(substeps):
 
 def _chunk_case(name):
     from rfv.sil import scenarios
-    from rfv.sil.sensors.vn100 import Vn100Setup
+    from rfv.sil.air import DEFAULT_RADIO
+    from rfv.sil.radio import LinkFaults
+    from rfv.sil.sensors.vn100 import Vn100Faults, Vn100Setup
+    faults = dict(vn_faults=Vn100Faults(crc_error_windows=[(0.5, 0.55)], crc_error_probability=0.01,
+                                        silent_windows=[(0.8, 0.9)]),
+                  link_faults=LinkFaults(loss_windows=[(0.3, 0.36), (1.25, 1.3)], byte_loss_probability=0.002,
+                                         corrupt_probability=0.002),
+                  glitches=[(1, 0.501, 5000, True), (2, 0.9, 7, False), (1, 1.201, 4000, True)],
+                  resets=[0.7, (1.1, "BUS_FAULT")])
     kw = {"default": {}, "factory-vn100": {"vn_setup": Vn100Setup()},
-          "802.15.4": {"radio": "802.15.4"}, "802.15.4-api": {"radio": "802.15.4", "xbee": "api"},
+          "802.15.4": {"radio": "802.15.4"},
+          "802.15.4-cts": {"radio": "802.15.4", "firmware": {"link_rf_payload": 0}},  # too much for the air
+          "802.15.4-api": {"radio": DEFAULT_RADIO, "xbee": "api"},
+          "802.15.4-api-faults": {"radio": DEFAULT_RADIO, "xbee": "api", "vn_setup": Vn100Setup(), **faults},
+          "ideal-faults": faults,
+          "zigbee-escaped": {"radio": "zigbee", "xbee": "api-escaped"},
+          "escaped-no-cts": {"radio": DEFAULT_RADIO, "xbee": "api-escaped", "honour_cts": False,
+                             "firmware": {"link_rf_payload": 0}},
           "api-status": {"xbee": "api", "firmware": {"xbee_tx_status": 1}},
           "resets": {"resets": [0.7, (1.1, "BUS_FAULT")], "encoder_offsets": (5, (1 << 32) - 9)}}[name]
     return scenarios.get("yaw-kick").board_config(seed=4, **kw)
 
 
-@pytest.mark.parametrize("case", ["default", "factory-vn100", "802.15.4", "802.15.4-api", "api-status", "resets"])
+CHUNK_CASES = ["default", "factory-vn100", "802.15.4", "802.15.4-cts", "802.15.4-api", "802.15.4-api-faults", "ideal-faults",
+               "zigbee-escaped", "escaped-no-cts", "api-status", "resets"]
+
+
+@pytest.mark.parametrize("case", CHUNK_CASES)
 def test_chunked_run_equals_tick_by_tick(case):
-    """SimBoard.run goes through rfv_board_periods (many periods in one C call, the sensors'
-    inputs a block at a time); the port bytes, truth, core state, the VN-100's commands and the
-    radio module's counters equal the tick-by-tick reference path's, byte for byte."""
+    """SimBoard.run goes through the many-period C calls (rfv_board_periods, or
+    rfv_board_periods_air with the board XBee in the loop; the sensors' inputs a block at a
+    time); the port bytes, truth, core state, the VN-100's commands and the radio module's
+    counters equal the tick-by-tick reference path's, byte for byte, on the default link
+    (802.15.4 API with transmit statuses), transparent, the ideal radio, and with faults."""
     from rfv.sil.board import SimBoard
     out, boards = [], []
     for reference in (False, True):
@@ -121,19 +142,101 @@ def test_chunked_run_equals_tick_by_tick(case):
         data = b.run(0.9) + b.run(0.6)
         mod = b.radio.module
         out.append((data, b.flush_radio(), b.truth().tobytes(), b.state(), b.core_obj.link_state(), b.vn.commands,
-                    b.cts_waits, b.radio.rf_packets, b.clock.state()[:2],
-                    None if mod is None else (mod.bytes_in, mod.packets, mod.air_bytes, mod.bytes_dropped)))
+                    b.cts_waits, b.radio.rf_packets, b.radio.bytes_lost, b.radio.bytes_corrupted, b.clock.state()[:2],
+                    b.vn.packets_corrupted,
+                    None if mod is None else (mod.bytes_in, mod.packets, mod.air_bytes, mod.bytes_dropped,
+                                              mod.frames_broken, mod.status_failed, mod.too_large, mod.busy_s)))
         boards.append((b.chunked_periods, list(b.chunk_stops)))
         b.close()
     assert out[0] == out[1]
     (chunked, stops), (ref_chunked, _) = boards
-    assert ref_chunked == 0 and len(out[0][0]) > 10000
-    assert chunked > 0.8 * 750  # most of the 1.5 s in chunks
-    assert stops[1] >= 2  # chunks ended at the core's commands to the VN-100 (it answers them)
-    if case == "802.15.4":
-        assert stops[4] > 0  # ended where the board XBee's buffer could drop CTS
-    if case in ("802.15.4-api", "api-status"):  # the XBee answers every request with a transmit status
-        assert stops[5] > 100 and out[0][4]["tx_status_ok"] > 100
+    data, st, mod = out[0][0], out[0][3], out[0][-1]
+    assert ref_chunked == 0 and len(data) > 7000
+    assert chunked > 0.8 * 750  # most of the 1.5 s in many-period calls
+    assert stops[1] >= 2  # calls ended at the core's commands to the VN-100 (it answers them)
+    if mod is not None:  # the XBee in the C call: a call ends only where the sensors or a reset need it
+        assert sum(stops) <= 30 and stops[5] == 0
+    if case == "802.15.4-cts":
+        assert out[0][6] > 300 and st["tx_drops"] > 10  # CTS held the UART back inside the calls, the queue overflowed
+    if case in ("802.15.4-api", "zigbee-escaped", "api-status"):  # 0x8B statuses (ZigBee: 35 kb/s, fewer)
+        assert out[0][4]["tx_status_ok"] > (50 if case == "zigbee-escaped" else 100)
+    if case == "api-status":  # the ideal radio: a call ends after each period that sent radio bytes
+        assert stops[5] > 100
+    if case == "802.15.4-api-faults":  # acknowledged packets in the loss windows failed, after retries
+        # (the core's counters restart at its resets: it has seen the failures since its last boot)
+        assert mod[5] >= out[0][4]["tx_status_failed"] > 0 and out[0][4]["tx_status_ok"] > 15
+    if case.endswith("faults"):  # bytes lost and corrupted on the link, VN-100 packets corrupted, glitches seen
+        assert out[0][8] > 0 and out[0][9] > 0 and out[0][11] > 0 and st["ins_crc_errors"] > 0
+        assert st["encoder_glitches"] > 0
+    if case == "escaped-no-cts":  # the module drops what overflows its buffer and skips the broken frames
+        assert mod[3] > 1000 and mod[4] > 20
+
+
+def _packetise_reference(stream: bytes, escaped: bool, np_max: int):
+    """Transmit requests found in a byte stream by the module's rules, written over
+    rfv.sil.air.split_api_frame: (frame id, RF data) of each good 0x10 request within NP, the
+    number of broken frames and of requests refused for size."""
+    from rfv.protocol import xbee
+    from rfv.sil import air
+    buf, found, broken, large = bytearray(stream), [], 0, 0
+    while buf:
+        i = buf.find(b"\x7e")
+        if i < 0:
+            break
+        del buf[:i]
+        r = air.split_api_frame(buf, escaped)
+        if r is None:
+            break
+        used, data = r
+        del buf[:used]
+        if data is None:
+            broken += 1
+        elif data[0] == xbee.TRANSMIT_REQUEST and len(data) >= air.TX_RF_OFFSET:
+            if len(data) - air.TX_RF_OFFSET > np_max:
+                large += 1
+            else:
+                found.append((data[1], bytes(data[air.TX_RF_OFFSET:])))
+    return found, broken, large
+
+
+@pytest.mark.parametrize("escaped", [False, True])
+def test_module_parser_equals_split_api_frame(escaped):
+    """The board XBee model (C, rfv_air_accept) finds the same transmit requests, broken frames
+    and oversized requests in a damaged stream as rfv.sil.air.split_api_frame: requests with
+    bytes that need escaping, bad checksums, cut frames, garbage between frames, other frame
+    types."""
+    from rfv.protocol import xbee
+    from rfv.sil import air
+    rng = np.random.default_rng(7 + escaped)
+    parts = []
+    for i in range(300):
+        rf = rng.integers(0, 256, int(rng.integers(0, 110))).astype(np.uint8).tobytes()
+        if i % 7 == 0:
+            rf = b"\x7e\x7d\x11\x13" + rf  # bytes API mode 2 escapes
+        f = bytearray(xbee.transmit_request(rf, frame_id=int(rng.integers(0, 256)), escaped=escaped))
+        kind = rng.integers(0, 8)
+        if kind == 0:
+            f[-1] ^= 0x55  # bad checksum
+        elif kind == 1:
+            f = f[:int(rng.integers(1, len(f)))]  # cut short, the next frame starts
+        elif kind == 2:
+            f = bytearray(rng.integers(0, 256, 5).astype(np.uint8).tobytes()) + f  # garbage before
+        elif kind == 3:
+            f = bytearray(xbee.api_frame(b"\x08\x01NI", escaped))  # an AT command: not a packet
+        parts.append(bytes(f))
+    stream = b"".join(parts)
+    prof = air.profile("802.15.4")
+    m = air.BoardModule(prof, api=True, escaped=escaped, seed=3)
+    got, t = [], 0.0
+    for a in range(0, len(stream), 40):  # 40 bytes a period; the channel is drained each period
+        m.accept(stream[a:a + 40], t)
+        t += 1.0
+        got += [(p.frame_id, p.rf) for p in m.advance(t)]
+    got += [(p.frame_id, p.rf) for p in m.flush(t)]
+    found, broken, large = _packetise_reference(stream, escaped, prof.max_rf_payload)
+    assert m.bytes_dropped == 0
+    assert got == found and m.frames_broken == broken and m.too_large == large
+    assert len(found) > 150 and broken > 20 and large > 5
 
 
 def test_clock_tick_many_equals_tick():

@@ -113,3 +113,12 @@ def test_lost_radio_packet_costs_only_the_frames_in_it():
 def test_unknown_mode_is_refused():
     with pytest.raises(ValueError):
         StreamDecoder(mode="serial")
+
+
+def test_receive_packets_equals_receive_packet_per_packet():
+    rng = random.Random(5)
+    rfs = [bytes(rng.randrange(256) for _ in range(rng.randrange(0, 120))) for _ in range(200)]
+    rfs.append(b"\x7e\x7d\x11\x13" * 10)  # bytes API mode 2 would escape: mode 1 carries them as they are
+    src = 0x0013A20041B2C3D4
+    assert xbee.receive_packets(rfs, src64=src) == b"".join(xbee.receive_packet(rf, src64=src) for rf in rfs)
+    assert xbee.receive_packets([]) == b""

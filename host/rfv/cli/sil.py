@@ -110,12 +110,13 @@ def board_config_from_args(args):
     firmware = faults.pop("firmware", None)
     from rfv.cli import _faults
     faults = _faults.merge(_faults.board_fields(args), faults)
+    from rfv.sil.board import LOCKSTEP_BLOCK
     from rfv.sil.sensors.vn100 import Vn100Setup
 
     # the VN-100 as it comes from the factory (115200 baud): what a first contact meets
     vn = Vn100Setup.configured(int(args.vn_baud)) if args.vn_baud else Vn100Setup()
     cfg = sc.board_config(args.params, initial=ics, seed=args.seed, substeps=args.substeps, xbee=args.xbee,
-                          radio=args.radio, tickfile=args.tickfile, block=1 if args.realtime else 25,
+                          radio=args.radio, tickfile=args.tickfile, block=1 if args.realtime else LOCKSTEP_BLOCK,
                           firmware=firmware, vn_setup=vn, **faults)
     check_initial_state(cfg.s0)
     duration = sc.duration if args.duration is None else args.duration

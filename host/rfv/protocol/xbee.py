@@ -101,6 +101,23 @@ def receive_packet(rf: bytes, frame_type: int = RX_ZIGBEE, src64: int = 0x0013A2
     return api_frame(bytes((frame_type,)) + head + bytes(rf), escaped)
 
 
+def receive_packets(rfs, src64: int = 0x0013A20040A1B2C3, src16: int = 0x1234, options: int = 0x01) -> bytes:
+    """``receive_packet(rf, RX_ZIGBEE, src64, src16, options=options)`` for each of ``rfs``,
+    concatenated (API mode 1): the same bytes, with the fixed part of the frame made once."""
+    head = bytes((RX_ZIGBEE,)) + src64.to_bytes(8, "big") + src16.to_bytes(2, "big") + bytes((options,))
+    head_sum = sum(head)
+    out = bytearray()
+    for rf in rfs:
+        n = len(head) + len(rf)
+        if n > 0xFFFF:
+            raise ValueError("API frame data must be 1..65535 bytes")
+        out += bytes((START, n >> 8, n & 0xFF))
+        out += head
+        out += rf
+        out.append(0xFF - ((head_sum + sum(rf)) & 0xFF))
+    return bytes(out)
+
+
 @dataclass(frozen=True)
 class ApiFrame:
     frame_type: int

@@ -44,6 +44,8 @@ bytes its UART sent in a period and ``advance`` at the period's end.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -221,155 +223,185 @@ class Packet:
     air_bytes: int
 
 
+@functools.lru_cache(maxsize=None)
+def _module_tables(prof: AirProfile, escaped: bool):
+    """The numbers of ``prof`` the module's C implementation reads (rfv_air_config): air time
+    [s] per (ack, backoff units, RF length), bytes radiated per (ack, RF length), and the 0x8B
+    frames per (status kind, frame id), all from this module's own arithmetic and framing."""
+    n_units = (1 << MAC_MIN_BE) if prof.kind == "phy" else 1
+    lens = range(prof.max_rf_payload + 1)
+    times = np.array([[[prof.air_time(n, float(u), bool(ack)) for n in lens] for u in range(n_units)]
+                      for ack in (0, 1)], dtype=np.float64)
+    nbytes = np.array([[prof.air_bytes(n, bool(ack)) for n in lens] for ack in (0, 1)], dtype=np.uint32)
+    codes = (STATUS_OK, STATUS_MAC_ACK_FAILURE if prof.kind == "phy" else STATUS_NETWORK_ACK_FAILURE,
+             STATUS_PAYLOAD_TOO_LARGE)
+    frames = [[transmit_status(fid, code, escaped=escaped) for fid in range(256)] for code in codes]
+    stride = max(len(f) for fs in frames for f in fs)
+    table = np.zeros((len(codes), 256, stride), dtype=np.uint8)
+    flens = np.zeros((len(codes), 256), dtype=np.uint8)
+    for k, fs in enumerate(frames):
+        for fid, f in enumerate(fs):
+            table[k, fid, :len(f)] = np.frombuffer(f, dtype=np.uint8)
+            flens[k, fid] = len(f)
+    return n_units, times, nbytes, codes, table, flens
+
+
 class BoardModule:
-    """The board's XBee: serial receive buffer (CTS), packetiser, radio channel."""
+    """The board's XBee: serial receive buffer (CTS), packetiser, radio channel.
+
+    The model runs in C (firmware/boards/hosted/air_module.cpp, one implementation for the
+    simulated board's period-by-period path and for its many-period C calls); this class gives it
+    the profile's numbers (air times, buffer size, CTS thresholds, statuses and their frames), the
+    seeded CSMA-CA backoff draws, and reads its state back."""
+
+    DRAW_BATCH = 256  # backoff draws fed to the C module at a time
 
     def __init__(self, prof: AirProfile, api: bool, escaped: bool = False, seed: int = 0,
                  faults=None, uart_bytes_per_period: float = 46.08):
+        from rfv.firmware import air_module as am
+
         self.profile = prof
         self.api = api
         self.escaped = escaped
         self.faults = faults
         self.rng = np.random.default_rng(seed + 0xA1B)
         self.uart_bytes_per_period = uart_bytes_per_period
-        self.buf = bytearray()
-        self.cts = True
-        self.free_at = 0.0  # board time the radio channel is free [s]
-        # packets cut from the buffer, waiting for the channel: (ready time, rf, frame id,
-        # options, serial bytes they still hold in the buffer)
-        self._ready: list[tuple[float, bytes, int, int, int]] = []
-        self._ready_bytes = 0
-        self._flight: list[Packet] = []  # on the air, delivered at .end
-        self._statuses: list[bytes] = []  # 0x8B frames for the board's UART
-        # counters
-        self.bytes_in = 0
-        self.bytes_dropped = 0  # arrived with the buffer full (the sender ignored CTS)
-        self.frames_broken = 0  # API frames with a bad checksum (after a drop) skipped
-        self.packets = 0
-        self.rf_bytes = 0
-        self.air_bytes = 0
-        self.busy_s = 0.0
-        self.status_failed = 0
-        self.too_large = 0
+        self._am = am
+        self._lib = lib = am.library()
+        n_units, times, nbytes, codes, table, flens = _module_tables(prof, escaped)
+        windows = np.array([w for w in (faults.loss_windows if faults is not None else [])], dtype=np.float64)
+        windows = np.ascontiguousarray(windows.reshape(-1, 2))
+        c = am.AirConfig()
+        c.air_time, c.air_bytes = times.ctypes.data, nbytes.ctypes.data
+        c.status_frames, c.status_lens = table.ctypes.data, flens.ctypes.data
+        c.loss_windows, c.n_loss_windows = (windows.ctypes.data if len(windows) else None), len(windows)
+        c.uart_bytes_per_period = uart_bytes_per_period
+        c.max_rf_payload, c.serial_buffer = prof.max_rf_payload, SERIAL_BUFFER
+        c.cts_margin, c.cts_reassert_free = CTS_MARGIN, CTS_REASSERT_FREE
+        c.max_frame_data, c.n_units, c.status_stride = xbee.MAX_FRAME_DATA, n_units, table.shape[2]
+        c.mac_retries = MAC_RETRIES
+        c.status_codes[:] = codes
+        c.api, c.escaped, c.acks = int(api), int(escaped), int(prof.acks)
+        c.tx_request, c.tx_rf_offset, c.tx_options_offset = xbee.TRANSMIT_REQUEST, TX_RF_OFFSET, TX_RF_OFFSET - 1
+        c.tx_option_disable_ack, c.start_byte, c.escape_byte = TX_OPTION_DISABLE_ACK, xbee.START, xbee.ESCAPE
+        self._h = lib.rfv_air_create(ctypes.byref(c))  # copies the tables
+        if not self._h:
+            raise ValueError(f"radio profile {prof.name}: not a configuration the module model takes")
+        self._n_units = n_units
+        self._state = am.AirState()
+        self._state_ptr = ctypes.byref(self._state)
+        self._out = np.zeros(am.ADVANCE_MAX, dtype=am.PACKET_DTYPE)
+        self._status_buf = ctypes.create_string_buffer(4096)
+
+    def close(self) -> None:
+        if getattr(self, "_h", None):
+            self._lib.rfv_air_destroy(self._h)
+            self._h = None
+
+    def __del__(self):
+        self.close()
+
+    def state(self):
+        """rfv_air_state now (counters, buffer and channel)."""
+        self._lib.rfv_air_get_state(self._h, self._state_ptr)
+        return self._state
+
+    def ensure_draws(self, n: int) -> None:
+        """At least ``n`` backoff draws fed to the C module, in the order the packets take them
+        (``rng.integers(0, 2**macMinBE, size=k)`` is the same sequence as k scalar draws)."""
+        if self._n_units <= 1:
+            return
+        have = self.state().draws
+        if have < n:
+            k = max(n - have, self.DRAW_BATCH)
+            draws = self.rng.integers(0, self._n_units, size=k).astype(np.uint8).tobytes()
+            self._lib.rfv_air_feed_draws(self._h, draws, len(draws))
 
     # ------------------------------------------------------------ serial side
     @property
     def fill(self) -> int:
         """Bytes in the serial receive buffer (packets not yet on the air included)."""
-        return len(self.buf) + self._ready_bytes
+        st = self.state()
+        return st.buf_n + st.ready_bytes
+
+    @property
+    def cts(self) -> bool:
+        return bool(self.state().cts)
 
     def room(self) -> int:
         """Bytes the board may send before CTS is de-asserted (0 while it is de-asserted)."""
-        threshold = SERIAL_BUFFER - CTS_MARGIN
-        if self.cts and self.fill >= threshold:
-            self.cts = False
-        elif not self.cts and SERIAL_BUFFER - self.fill >= CTS_REASSERT_FREE:
-            self.cts = True
-        return max(0, threshold - self.fill) if self.cts else 0
+        return int(self._lib.rfv_air_room(self._h))
 
     def accept(self, data: bytes, t: float) -> None:
-        """Bytes that arrived on the module's DIN in the period ending at board time ``t``."""
-        self.bytes_in += len(data)
-        space = max(SERIAL_BUFFER - self.fill, 0)
-        if len(data) > space:
-            self.bytes_dropped += len(data) - space
-            data = data[:space]
-        self.buf += data
-        self._packetise(t, idle=len(data) < self.uart_bytes_per_period - 1.0)
+        """Bytes that arrived on the module's DIN in the period ending at board time ``t``: the
+        bytes beyond the 174-byte buffer are dropped; in transparent mode the buffer is cut into
+        packets of NP bytes and the rest is a packet when the UART idled (fewer bytes than its
+        capacity in the period); in API mode each complete, checksum-valid 0x10 request is one
+        packet (a broken frame is skipped, one with more RF data than NP refused with 0x74)."""
+        self._lib.rfv_air_accept(self._h, bytes(data), len(data), t)
 
     def _packetise(self, t: float, idle: bool) -> None:
-        buf, np_max = self.buf, self.profile.max_rf_payload
-        if not self.api:
-            while len(buf) >= np_max or (idle and buf):
-                k = min(np_max, len(buf))
-                self._ready.append((t, bytes(buf[:k]), 0, 0, k))
-                self._ready_bytes += k
-                del buf[:k]
-            return
-        while buf:
-            i = buf.find(b"\x7e")
-            if i < 0:
-                buf.clear()
-                return
-            if i:
-                del buf[:i]
-            r = split_api_frame(buf, self.escaped)
-            if r is None:
-                return
-            used, data = r
-            del buf[:used]
-            if data is None:
-                self.frames_broken += 1
-                continue
-            if data[0] != xbee.TRANSMIT_REQUEST or len(data) < 14:
-                continue  # AT commands etc. are not part of this model
-            rf, fid, options = data[14:], data[1], data[13]
-            if len(rf) > np_max:
-                self.too_large += 1
-                self._status(fid, STATUS_PAYLOAD_TOO_LARGE)
-                continue
-            self._ready.append((t, rf, fid, options, used))
-            self._ready_bytes += used
+        self._lib.rfv_air_packetise(self._h, t, int(idle))
 
     # ------------------------------------------------------------ air side
-    def _status(self, fid: int, status: int) -> None:
-        if fid:
-            self._statuses.append(transmit_status(fid, status, escaped=self.escaped))
+    def _records(self, out: np.ndarray, n: int) -> list[Packet]:
+        """The first ``n`` records of an rfv_air_packet array as Packets."""
+        return [Packet(bytes(r["rf"][:r["len"]]), float(r["start"]), float(r["end"]), int(r["frame_id"]),
+                       int(r["status"]), int(r["air_bytes"])) for r in out[:n]]
 
     def advance(self, t: float) -> list[Packet]:
         """Runs the radio up to board time ``t``; returns the packets whose air time ended by
-        then (delivered, or failed inside a loss window), in order."""
-        prof = self.profile
-        while self._ready and self.free_at <= t:
-            t_ready, rf, fid, options, used = self._ready.pop(0)
-            self._ready_bytes -= used  # the packet leaves the serial buffer for the radio
-            ack = prof.acks and not (options & TX_OPTION_DISABLE_ACK)
-            units = float(self.rng.integers(0, 1 << MAC_MIN_BE)) if prof.kind == "phy" else 0.0
-            start = max(self.free_at, t_ready)
-            dur = prof.air_time(len(rf), units, ack)
-            status = STATUS_OK
-            if ack and self.faults is not None and self.faults.lost_at(start):
-                dur += MAC_RETRIES * dur  # the retries before it gives up
-                status = STATUS_MAC_ACK_FAILURE if prof.kind == "phy" else STATUS_NETWORK_ACK_FAILURE
-                self.status_failed += 1
-            self.free_at = start + dur
-            self.busy_s += dur
-            self.packets += 1
-            self.rf_bytes += len(rf)
-            ab = prof.air_bytes(len(rf), ack)
-            self.air_bytes += ab
-            self._flight.append(Packet(rf, start, start + dur, fid, status, ab))
-        done = []
-        while self._flight and self._flight[0].end <= t:
-            p = self._flight.pop(0)
-            self._status(p.frame_id, p.status)
-            done.append(p)
-        return done
+        then (delivered, or failed inside a loss window), in order. A packet takes the channel
+        when it is free, after a CSMA-CA backoff (802.15.4: 0..7 unit periods, seeded); an
+        acknowledged one started inside a loss window fails after its retries."""
+        st = self.state()
+        if st.ready_n:
+            self.ensure_draws(st.ready_n + 1)
+        n = self._lib.rfv_air_advance(self._h, t, self._out.ctypes.data, len(self._out))
+        return self._records(self._out, n) if n else []
 
     def flush(self, t: float) -> list[Packet]:
         """Everything still buffered goes out after board time ``t`` (the end of a run)."""
         self._packetise(t, idle=True)
         out = []
-        while self._ready or self._flight:
-            t = max(t, self.free_at) + 0.002
+        while True:
+            st = self.state()
+            if not (st.ready_n or st.flight_n):
+                return out
+            t = max(t, st.free_at) + 0.002
             out += self.advance(t)
-        return out
 
     def utilisation(self, t: float) -> float:
         """Fraction of the time up to board time ``t`` (or to the end of the last packet, if
         later) the radio channel was busy with this module's packets."""
-        span = max(t, self.free_at)
-        return self.busy_s / span if span > 0 else 0.0
+        st = self.state()
+        span = max(t, st.free_at)
+        return st.busy_s / span if span > 0 else 0.0
 
     @property
     def has_status(self) -> bool:
-        return bool(self._statuses)
+        return self.state().status_n > 0
 
     def take_statuses(self) -> bytes:
         """0x8B frames the module wrote to the board's UART since the last call."""
-        out = b"".join(self._statuses)
-        self._statuses.clear()
-        return out
+        out = b""
+        while True:
+            n = self._lib.rfv_air_take_statuses(self._h, self._status_buf, len(self._status_buf))
+            if not n:
+                return out
+            out += self._status_buf.raw[:n]
+
+    def __getattr__(self, name):
+        # the counters of rfv_air_state (bytes_in, bytes_dropped, frames_broken, packets, rf_bytes,
+        # air_bytes, busy_s, status_failed, too_large, free_at)
+        if name in _STATE_FIELDS:
+            return getattr(self.state(), name)
+        raise AttributeError(name)
+
+
+_STATE_FIELDS = {"free_at", "busy_s", "bytes_in", "bytes_dropped", "frames_broken", "packets", "rf_bytes",
+                 "air_bytes", "status_failed", "too_large"}
+TX_RF_OFFSET = 14  # 0x10 request: type, frame id, dest64 (8), dest16 (2), radius, options
 
 
 def transmit_status(frame_id: int, status: int = STATUS_OK, retries: int = 0, escaped: bool = False) -> bytes:

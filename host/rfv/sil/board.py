@@ -23,15 +23,14 @@ configuration (lockstep determinism); real-time pacing is done by the caller (rf
 
 from __future__ import annotations
 
-import bisect
-import math
+import ctypes
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from rfv.sil import plant as plant_mod
-from rfv.sil.air import link_config
+from rfv.sil.air import SERIAL_BUFFER, link_config
 from rfv.sil.radio import RF_PACKET_MAX, LinkFaults, XbeePair
 from rfv.sil.sensors.encoder import ENCODER_HYSTERESIS_DEG_E, EncoderPlan, QuadratureEncoder
 from rfv.sil.sensors.frames import check_rotation
@@ -43,6 +42,10 @@ from rfv.protocol.generated import BITS, LINK, FaultKind
 PERIOD_S = LINK["sample_period"]  # the telemetry period [s] (messages.toml [link])
 XBEE_MODES = {"transparent": 0, "api": 1, "api-escaped": 2}  # firmware rfv_config.xbee_mode
 RESET_FLAGS = {name: 1 << bit for name, bit in BITS["ResetFlags"].items()}
+#: periods planned at once in lockstep (0.5 s of board time): the physics, the encoder plans and
+#: the VN-100's output are made a block at a time, and the block's periods run in few C calls;
+#: the per-block cost of the Python and numpy work is spread over this many periods
+LOCKSTEP_BLOCK = 250
 
 
 def fault_record(kind: FaultKind, n: int) -> dict:
@@ -98,7 +101,7 @@ class BoardConfig:
     stuck_wheels: tuple = ()  # wheels (1, 2) whose encoder counter never moves (unplugged)
     use_edges: bool = True
     timing: BoardTiming = field(default_factory=BoardTiming)  # the board's time base (sensors/timing.py)
-    block: int = 25  # periods integrated ahead at once (1 in real time for the lowest latency)
+    block: int = LOCKSTEP_BLOCK  # periods planned at once (1 in real time for the lowest latency)
     parallel_physics: bool = False  # integrate the plant in a child process (rfv.sil.physics_worker)
     scenario: str | None = None  # name of the scenario this was made from (Scenario.board_config)
     tickfile: object = None  # path: record every core call (rfv.firmware.tickfile)
@@ -172,7 +175,8 @@ class SimBoard:
                               uart_bytes_per_period=self.radio_bytes_per_tick)
         self.cts_waits = 0  # periods in which CTS held the UART back
         self.chunked_periods = 0  # periods run by _chunk (rfv_board_periods), the rest by step()
-        self.chunk_stops = [0] * 6  # rfv_board_periods calls by how they ended (RFV_RUN_STOP_*)
+        self.chunk_stops = [0] * 7  # many-period C calls by how they ended (RFV_RUN_STOP_*)
+        self._air_run = None  # rfv_board_air_run of the many-period calls with the board XBee
         self._radio_credit = 0.0
         self._boot_t = 0.0  # board time [s] of the MCU's boot (the core's clock starts there)
         self.clock = BoardClock(cfg.timing, cfg.seed)
@@ -257,19 +261,24 @@ class SimBoard:
         self.vn.generate(t0, t1, plant_mod.interpolator(nodes))
 
     def _integrate_ahead(self) -> None:
-        groups = []
+        groups, arrays = [], []
         for _ in range(self.AHEAD):
             if self.worker is not None:
                 t0 = self._t_planned
                 blocks = self.worker.next_block()
                 self._t_planned = blocks[-1][-1][0]
                 self.plant.events = self.worker.events
+                arrays.append(None)
             else:
                 t0 = self.plant.t
                 blocks = self.plant.advance_many(self.block, groups[-1][2][-1][-1] if groups else None)
                 self._t_planned = self.plant.t
+                arrays.append(self.plant.nodes)
             groups.append((t0, self._t_planned, blocks))
-        nodes = np.array([groups[0][2][0][0]] + [r for g in groups for b in g[2] for r in b[1:]])
+        if all(a is not None for a in arrays):  # the compiled blocks' rows as they are (the same floats)
+            nodes = np.concatenate([np.array([groups[0][2][0][0]])] + arrays)
+        else:
+            nodes = np.array([groups[0][2][0][0]] + [r for g in groups for b in g[2] for r in b[1:]])
         per_tick = len(groups[0][2][0]) - 1
         self._enc_plans = None  # EncoderPlan does the default capture (every count change) only
         # (closed loop: one period at a time, where sampling the encoders directly is cheaper)
@@ -395,7 +404,8 @@ class SimBoard:
         radio = self.radio
         return (self.writer is None and not self.tick_by_tick and self.rotors is None and not self.cfg.stuck_wheels
                 and not self._host_in and self.vn.can_deliver_many()
-                and (not radio.has_status or (radio.firmware_api and bool(self.fw_config.xbee_tx_status))))
+                and (radio.module is not None or not radio.has_status
+                     or (radio.firmware_api and bool(self.fw_config.xbee_tx_status))))
 
     def _encoder_state(self):
         return [(p.i, p.enc._edge, p.enc._last_c, p.enc._last_glitch, p.enc._last_out, p.enc._y) for p in self._enc_plans]
@@ -413,7 +423,7 @@ class SimBoard:
 
         m = len(rows)
         t1s = [r[-1][0] for r in rows]
-        chunks = self.vn.deliver_many(t1s)
+        tick_of, tcs, datas = self.vn.deliver_many(t1s)
         enc = np.empty((m, 2), dtype=np.int64)
         edge_c = np.empty((m, 2), dtype=np.int64)
         edge_t = np.empty((m, 2), dtype=np.int64)
@@ -430,20 +440,18 @@ class SimBoard:
         if boot:
             edge_t = (edge_t - int(round(boot * 1e9))) % (1 << 32)
         now_us, recs = self.clock.tick_many(t_b, edge_c, edge_t)
-        n_chunks = [len(c) for c in chunks]
-        flat = [c for cs in chunks for c in cs]
         io = np.zeros(m, dtype=PERIOD_IO_DTYPE)
         keep = {}
-        if flat:
-            tick_of = np.repeat(np.arange(m), n_chunks)
-            polls = np.minimum(self.clock.now_us_many(np.array([c[0] for c in flat]) - boot), now_us[tick_of])
+        if datas:
+            n_chunks = np.bincount(tick_of, minlength=m)
+            polls = np.minimum(self.clock.now_us_many(np.array(tcs) - boot), now_us[tick_of])
             polls = np.ascontiguousarray(polls, dtype=np.uint64)
-            lens = np.array([len(c[1]) for c in flat], dtype=np.int64)
+            lens = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas))
             ends_abs = np.cumsum(lens)
             first = np.concatenate([[0], np.cumsum(n_chunks)[:-1]]).astype(np.int64)
             start_byte = np.concatenate([[0], ends_abs])[first]  # byte offset of each period's first chunk
             ends = np.ascontiguousarray(ends_abs - start_byte[tick_of], dtype=np.uint64)
-            ins = np.frombuffer(b"".join([c[1] for c in flat]), dtype=np.uint8)
+            ins = np.frombuffer(b"".join(datas), dtype=np.uint8)
             keep.update(ins=ins, ends=ends, polls=polls)
             io["ins"] = ins.ctypes.data + start_byte
             io["ends"] = ends.ctypes.data + 8 * first
@@ -457,7 +465,9 @@ class SimBoard:
             keep["edges"] = edges
             io["edges"] = edges.ctypes.data + 16 * np.arange(m)
         ins_out = np.empty(self.core_obj.TAKE_CHUNK, dtype=np.uint8)
-        stride = int(self.radio_bytes_per_tick) + 2
+        stride = int(self.radio_bytes_per_tick) + 2  # a period's take: the credit's whole part
+        if self.radio.module is not None:  # CTS: the credit grows while held; a take is at most the room
+            stride += SERIAL_BUFFER
         radio_out = np.empty(m * stride, dtype=np.uint8)
         keep.update(ins_out=ins_out, radio_out=radio_out, stride=stride)
         io["ins_out"] = ins_out.ctypes.data
@@ -466,16 +476,16 @@ class SimBoard:
         return io, keep
 
     def _chunk(self, m: int) -> tuple[int, bytes]:
-        """Up to ``m`` periods of the planned block in C calls of many periods (rfv_board_periods),
-        the same bytes and state as ``m`` calls of :meth:`step`. The inputs of the periods
-        (VN-100 chunks, encoder samples, tick records) are made for all ``m`` first. A call
-        stops early after a period that acts back on the sensors (bytes for the VN-100, its
-        UART's baud, the fault record), before one where CTS could hold the radio UART, and,
-        where the radio answers transmit requests with statuses, after a period that sent radio
-        bytes and at the first period a status could be due (_status_free_periods); the radio's
-        statuses go to the core in the period after they arrive, as in step(). Where the chunk
-        ends before ``m``, the sensors are put back and their inputs made again for the periods
-        run. Returns (periods run, port bytes)."""
+        """Up to ``m`` periods of the planned block in C calls of many periods, the same bytes
+        and state as ``m`` calls of :meth:`step`. The inputs of the periods (VN-100 chunks,
+        encoder samples, tick records) are made for all ``m`` first. With a radio profile the
+        board XBee runs inside the call (rfv_board_periods_air: its CTS, packets, air time and
+        transmit statuses period by period, as step() runs it); on the ideal radio the call is
+        rfv_board_periods, which stops after a period that sent radio bytes where the radio
+        answers them with transmit statuses (they go to the core in the next period, as in
+        step()). A call stops early after a period that acts back on the sensors (bytes for the
+        VN-100, its UART's baud, the fault record); then the sensors are put back and their
+        inputs made again for the periods run. Returns (periods run, port bytes)."""
         rows = self._rows[:m]
         if self.resets:  # a board reset is step()'s
             t_reset = self.resets[0][0]
@@ -488,52 +498,10 @@ class SimBoard:
         saved = vn.delivery_state(), self._encoder_state(), self.clock.state()
         io, keep = self._chunk_io(rows, boot)
         t1s = [r[-1][0] for r in rows]
-        statuses = radio.firmware_api and bool(self.fw_config.xbee_tx_status)
-        module = radio.module
-        buf, stride = keep["radio_out"], keep["stride"]
-        plain = radio._plain
-        port: list = []
-        j, run, rx_keep = 0, None, []
-        while j < m:
-            n = m - j
-            rx = b""
-            if statuses:
-                if radio.has_status:  # step(): laptop_to_board at the start of the period
-                    rx = radio.laptop_to_board(b"")
-                    arr = np.frombuffer(rx, dtype=np.uint8)
-                    rx_keep.append(arr)
-                    io["radio_in"][j], io["radio_len"][j] = arr.ctypes.data, len(rx)
-                n = min(n, self._status_free_periods(t1s, j))
-            cts = module.cts if module is not None else None
-            room = radio.cts_room() if self.cfg.honour_cts else None
-            k, run = core.periods(io[j:j + n], self._radio_credit, self.radio_bytes_per_tick, room, vn.line_baud,
-                                  stop_after_radio=statuses)
-            self.chunk_stops[run.stop] += 1
-            if k == 0:  # CTS: step() runs this period (and asks the module itself)
-                if module is not None:
-                    module.cts = cts
-                if rx:
-                    radio._status_to_board[:0] = rx  # the statuses again for step()
-                    io["radio_in"][j], io["radio_len"][j] = 0, 0
-                break
-            self._radio_credit = run.radio_credit
-            radio_n = io["radio_n"][j:j + k].tolist()
-            if plain and max(radio_n) <= radio.rf_packet_max:  # board_to_laptop: the bytes as they are
-                parts = [buf[(j + i) * stride: (j + i) * stride + c].tobytes() for i, c in enumerate(radio_n) if c]
-                radio.rf_packets += len(parts)
-                port += parts
-            else:
-                b2l = radio.board_to_laptop
-                for i, c in enumerate(radio_n):
-                    if not c and module is not None and not (module.buf or module._ready or module._flight):
-                        continue  # board_to_laptop(b"", t) would do nothing
-                    p = j + i
-                    port.append(b2l(buf[p * stride: p * stride + c].tobytes(), t1s[p]))
-                    if statuses and radio.has_status and i < k - 1:
-                        raise AssertionError(f"radio status at {t1s[p]:.4f} s inside a chunk (bound missed)")
-            j += k
-            if run.stop in (1, 2, 3):  # bytes for the VN-100, its baud, the fault record
-                break
+        if radio.module is not None:
+            j, run, port = self._run_air(io, keep, t1s, m)
+        else:
+            j, run, port = self._run_ideal(io, keep, t1s, m)
         if j == 0:
             vn.restore_delivery(saved[0])
             self._restore_encoders(saved[1])
@@ -566,25 +534,89 @@ class SimBoard:
         del self._rows[:k]
         return k, b"".join(port)
 
-    def _status_free_periods(self, t1s, j: int) -> int:
-        """Periods from ``j`` the core may run before the radio module could have a transmit
-        status for it: up to and including the first period ending at or after the earliest
-        instant a packet it holds could end (its first packet on the air ends when known; one
-        waiting for the channel no sooner than its start plus the shortest air time of its size,
-        no backoff, no acknowledgement). New packets come from radio bytes, after which the
-        call stops anyway (stop_after_radio)."""
-        mod = self.radio.module
-        if mod is None:  # the ideal radio answers at once, in the period of the request
-            return len(t1s) - j
-        t_next = math.inf
-        if mod._flight:
-            t_next = mod._flight[0].end
-        if mod._ready:
-            t_ready, rf = mod._ready[0][0], mod._ready[0][1]
-            t_next = min(t_next, max(mod.free_at, t_ready) + mod.profile.air_time(len(rf), 0.0, False))
-        if t_next == math.inf:
-            return len(t1s) - j
-        return bisect.bisect_left(t1s, t_next, lo=j) - j + 1
+    #: rfv_air_packet records a many-period call may return (the C call stops before a period
+    #: that could need more, and is called again)
+    AIR_PACKETS = 2048
+    AIR_DRAWS = 1024  # backoff draws fed to the module before each call (the same rule)
+
+    def _run_air(self, io, keep, t1s, m: int):
+        """The periods io[0:m] with the board XBee in the C call (rfv_board_periods_air);
+        returns (periods run, the run record, port bytes)."""
+        from rfv.firmware import air_module as am
+
+        radio, module = self.radio, self.radio.module
+        if self._air_run is None:
+            self._air_lib = am.library()
+            self._air_run = am.BoardAirRun()
+            self._air_run_ptr = ctypes.byref(self._air_run)
+            self._air_packets = np.empty(self.AIR_PACKETS, dtype=am.PACKET_DTYPE)
+        run, pk, fn = self._air_run, self._air_packets, self._air_lib.rfv_board_periods_air
+        t_end = np.array(t1s, dtype=np.float64)
+        run.radio_bytes_per_period = self.radio_bytes_per_tick
+        run.packets, run.packets_max = pk.ctypes.data, len(pk)
+        run.honour_cts = 1 if self.cfg.honour_cts else 0
+        port: list = []
+        j = 0
+        core_h, mod_h = self.core_obj._h, module._h
+        while j < m:
+            module.ensure_draws(self.AIR_DRAWS)
+            run.radio_credit, run.ins_baud = self._radio_credit, self.vn.line_baud
+            run.t_end = t_end.ctypes.data + 8 * j
+            run.n_packets, run.cts_waits = 0, 0
+            k = fn(core_h, mod_h, io[j:].ctypes.data, m - j, self._air_run_ptr)
+            self._radio_credit = run.radio_credit
+            self.cts_waits += run.cts_waits
+            self.chunk_stops[min(run.stop, len(self.chunk_stops) - 1)] += 1
+            if run.n_packets:
+                n = run.n_packets
+                lens = pk["len"][:n].tolist()
+                raw = pk["rf"][:n].tobytes()
+                w = am.MAX_RF
+                port.append(radio.deliver_rf([raw[i * w:i * w + c] for i, c in enumerate(lens)],
+                                             pk["start"][:n].tolist()))
+            j += k
+            if run.stop != am.STOP_DRAWS:
+                break
+            if k == 0 and run.n_packets == 0 and module.state().draws >= self.AIR_DRAWS:
+                raise AssertionError("rfv_board_periods_air made no progress")
+        return j, run, port
+
+    def _run_ideal(self, io, keep, t1s, m: int):
+        """The periods io[0:m] on the ideal radio (rfv_board_periods); where the radio answers
+        transmit requests with statuses, a call ends after each period that sent radio bytes and
+        the statuses go to the core in the next period. Returns (periods run, run record, port
+        bytes)."""
+        radio, core = self.radio, self.core_obj
+        statuses = radio.firmware_api and bool(self.fw_config.xbee_tx_status)
+        buf, stride = keep["radio_out"], keep["stride"]
+        plain = radio._plain
+        port: list = []
+        j, run, rx_keep = 0, None, []
+        while j < m:
+            if statuses and radio.has_status:  # step(): laptop_to_board at the start of the period
+                rx = radio.laptop_to_board(b"")
+                arr = np.frombuffer(rx, dtype=np.uint8)
+                rx_keep.append(arr)
+                io["radio_in"][j], io["radio_len"][j] = arr.ctypes.data, len(rx)
+            k, run = core.periods(io[j:m], self._radio_credit, self.radio_bytes_per_tick, None, self.vn.line_baud,
+                                  stop_after_radio=statuses)
+            self.chunk_stops[run.stop] += 1
+            self._radio_credit = run.radio_credit
+            radio_n = io["radio_n"][j:j + k].tolist()
+            if plain and max(radio_n) <= radio.rf_packet_max:  # board_to_laptop: the bytes as they are
+                parts = [buf[(j + i) * stride: (j + i) * stride + c].tobytes() for i, c in enumerate(radio_n) if c]
+                radio.rf_packets += len(parts)
+                port += parts
+            else:
+                b2l = radio.board_to_laptop
+                for i, c in enumerate(radio_n):
+                    if c:
+                        p = j + i
+                        port.append(b2l(buf[p * stride: p * stride + c].tobytes(), t1s[p]))
+            j += k
+            if run.stop in (1, 2, 3):  # bytes for the VN-100, its baud, the fault record
+                break
+        return j, run, port
 
     def flush_radio(self) -> bytes:
         """Port bytes of what the core had queued for its radio UART after the last tick: the

@@ -125,8 +125,10 @@ class Plant:
     def advance_many(self, n: int, first_row: list | None = None) -> list[list[list[float]]]:
         """``n`` periods: ``[advance(first_row), advance(its last row), ...]``. Rolling with zero
         inputs (which never lifts off: Eq. 37 gives F_N = (mB + 2 mW) g / 2 > 0) takes a loop
-        without the per-sub-step mode checks; the floats are the same as :meth:`advance`'s."""
+        without the per-sub-step mode checks; the floats are the same as :meth:`advance`'s, and
+        its rows after the first are also left in ``self.nodes`` as one array (else None)."""
         out = []
+        self.nodes = None
         if self.body_inputs is not None or self.a is not None:
             last = first_row
             for _ in range(n):
@@ -163,6 +165,7 @@ class Plant:
             last = block[-1]
         self.s, self.t = flat[-1][1:10], flat[-1][0]
         self.n += m
+        self.nodes = rows  # the same rows as an array (n * substeps, TRUTH_COLUMNS), first row not included
         return out
 
     def advance(self, first_row: list | None = None) -> list[list[float]]:

@@ -61,7 +61,7 @@ class LinkFaults:
         return any(a <= t < b for a, b in self.loss_windows)
 
 
-TX_RF_OFFSET = 14  # type, frame id, dest64 (8), dest16 (2), radius, options
+TX_RF_OFFSET = air.TX_RF_OFFSET  # type, frame id, dest64 (8), dest16 (2), radius, options
 
 
 class TransmitRequestParser:
@@ -192,13 +192,18 @@ class XbeePair:
         return bytes(out)
 
     def _deliver(self, packets) -> bytes:
-        out = bytearray()
-        for p in packets:
-            self.rf_packets += 1
-            pkt = self._damage(p.rf, p.start)
-            if pkt:
-                out += xbee.receive_packet(pkt, src64=BOARD_SRC64) if self.laptop_api else pkt
-        return bytes(out)
+        return self.deliver_rf([p.rf for p in packets], [p.start for p in packets])
+
+    def deliver_rf(self, rfs: list[bytes], starts: list[float]) -> bytes:
+        """Port bytes of the RF packets ``rfs`` the board XBee sent (started at board times
+        ``starts``), in order: through the link faults, wrapped in 0x90 frames for a laptop XBee
+        in API mode."""
+        self.rf_packets += len(rfs)
+        f = self.faults
+        if f.loss_windows or f.byte_loss_probability > 0.0 or f.corrupt_probability > 0.0:
+            rfs = [self._damage(rf, start) for rf, start in zip(rfs, starts)]
+        rfs = [rf for rf in rfs if rf]
+        return xbee.receive_packets(rfs, src64=BOARD_SRC64) if self.laptop_api else b"".join(rfs)
 
     def flush_module(self, t: float) -> bytes:
         """Port bytes of everything the board XBee still holds after board time ``t``."""

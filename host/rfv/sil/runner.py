@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rfv.sil.board import SimBoard
+from rfv.sil.board import LOCKSTEP_BLOCK, SimBoard
 
 
 class PtySink:
@@ -243,10 +243,10 @@ def _loop(board, sink, n_ticks, realtime, stop, rep, start) -> None:
             sink.write(out, block=not realtime)
 
 
-#: Lockstep: periods run between two reads of the host's bytes at most (the board runs the
-#: rest of its planned block in one go when no host bytes wait; a host byte read is delivered
-#: at the next period, as in the period-by-period loop).
-LOCKSTEP_CHUNK = 25
+#: Lockstep: periods run between two reads of the host's bytes at most, the board's planned
+#: block (it runs the rest of its block in few C calls when no host bytes wait; a host byte read
+#: is delivered at the next period, as in the period-by-period loop).
+LOCKSTEP_CHUNK = LOCKSTEP_BLOCK
 
 
 def _lockstep_loop(board, sink, n_ticks, stop, rep) -> None:

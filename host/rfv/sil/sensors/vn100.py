@@ -51,6 +51,7 @@ write.
 from __future__ import annotations
 
 import binascii
+import bisect
 import math
 import struct
 from dataclasses import dataclass, field
@@ -585,39 +586,39 @@ class Vn100Sim:
         but the MCU's commands, :meth:`receive`, changes either)."""
         return self._baud_switch is None and self.line_baud == self.baud
 
-    def deliver_many(self, t_ends) -> list[list[tuple[float, bytes]]]:
+    def deliver_many(self, t_ends):
         """``[deliver(t) for t in t_ends]`` (increasing tick ends) while :meth:`can_deliver_many`
-        holds and nothing is received in between: the same chunks and the same state after.
-        A chunk begins at max(ready, line free) and goes on the wire at the first tick end after
-        its beginning, whatever the tick grid, so the line is run once over the window and each
-        chunk given to the first tick that ends after its last byte."""
+        holds and nothing is received in between, flattened: (tick index of each chunk (int
+        array), completion time of each chunk [s] (list), its bytes (list)), chunks in order; the
+        same chunks and the same state after. A chunk begins at max(ready, line free) and goes on
+        the wire at the first tick end after its beginning, whatever the tick grid, so the line
+        is run once over the window and each chunk given to the first tick that ends after its
+        last byte."""
         ready, wire = self._ready, self._on_wire
         free, baud = self._line_free, self.baud
         t_last = t_ends[-1]
         i = 0
-        while i < len(ready) and ready[i][0] < t_last:
-            start = max(ready[i][0], free)
+        for tr, data, _ in ready:
+            if tr >= t_last:
+                break
+            start = tr if tr > free else free
             if start >= t_last:
                 break
-            free = start + len(ready[i][1]) * 10.0 / baud
-            wire.append((free, ready[i][1]))
+            free = start + len(data) * 10.0 / baud
+            wire.append((free, data))
             i += 1
         if i:
             del ready[:i]
             self._line_free = free
-        out: list[list[tuple[float, bytes]]] = [[] for _ in t_ends]
-        j, n, used = 0, len(t_ends), 0
-        for c in wire:
-            tc = c[0]
-            if tc >= t_last:
-                break
-            while t_ends[j] <= tc:
-                j += 1
-            out[j].append(c)
-            used += 1
+        # the line is serial: completion times increase along the wire
+        tcs = [c[0] for c in wire]
+        used = bisect.bisect_left(tcs, t_last)
+        tcs = tcs[:used]
+        datas = [c[1] for c in wire[:used]]
         if used:
             del wire[:used]
-        return out
+        tick_of = np.searchsorted(np.asarray(t_ends, dtype=float), tcs, side="right")
+        return tick_of, tcs, datas
 
     def delivery_state(self):
         """What :meth:`deliver` changes (for :meth:`restore_delivery`)."""
@@ -677,9 +678,11 @@ class Vn100Sim:
         crc_at, p_err = self.faults.crc_error_at, self.faults.crc_error_probability
         self.packets_sent += n
         if not self.faults.crc_error_windows and p_err <= 0.0:  # no faults: the same packets, one pass
-            lat, crc = self.latency_s, binascii.crc_hqx
-            bodies = [raw[i * size:(i + 1) * size - 2] for i in range(n)]
-            return [(t + lat, pkt + crc(pkt[1:], 0).to_bytes(2, "big"), t) for t, pkt in zip(times.tolist(), bodies)]
+            crc, mv = binascii.crc_hqx, memoryview(raw)
+            arr["crc"] = [crc(mv[i * size + 1:(i + 1) * size - 2], 0) for i in range(n)]  # vn_crc, in C
+            raw = arr.tobytes()
+            pkts = [raw[i * size:(i + 1) * size] for i in range(n)]
+            return list(zip((times + self.latency_s).tolist(), pkts, times.tolist()))
         out = []
         for i in range(n):
             t = float(times[i])
