@@ -29,10 +29,16 @@ def test_demo_headless_writes_capture_report_and_screenshot(tmp_path):
         {p.name for p in report.iterdir()}
     m = re.search(r"(\d+) frames received, (\d+) CRC failures, (\d+) frames lost", out)
     assert m and int(m.group(1)) > 0 and int(m.group(2)) == 0  # frames: batches of ~7-12 samples
-    # ~10 s of 500 Hz samples (TelemetryBatch frames on the board's default radio, 802.15.4)
+    # The board's whole stream over the time it ran (TelemetryBatch frames on its default radio,
+    # 802.15.4): every sample index from the first to the last, stepped by the board's decimation.
+    # 10 s of a real-time board give ~4,950 samples quietly; a loaded machine's board runs behind
+    # the wall clock, so what is asserted is completeness over at least 2 s of board time.
+    import numpy as np
     from rfv.capture import read_capture
     from rfv.capture.analysis import decode_capture
     res = decode_capture(read_capture(str(capture)))
-    assert len(res.telemetry) > 4000 and res.samples_lost == 0
+    tel = res.telemetry
+    assert res.samples_lost == 0 and len(tel) > 1000 and tel["t_board"][-1] - tel["t_board"][0] > 2.0
+    assert np.array_equal(np.diff(tel["index"]), tel["decimation"][1:]), "samples missing from the capture"
     alpha_rms = float(re.search(r"alpha ([0-9.e-]+)", out.split("RMS error")[1]).group(1))
     assert alpha_rms < 0.01  # the model and the board's capture agree

@@ -154,3 +154,14 @@ def test_inputs_that_do_not_pickle_are_refused_for_the_child_process():
     cfg = dataclasses.replace(sc.board_config(parallel_physics=True), body_inputs=lambda t: (0.0, 0.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="pickle"):
         SimBoard(cfg)
+
+
+def test_unknown_initial_condition_is_refused():
+    """A misspelt initial condition (``sigma`` for ``sigma0``) is an error naming it and the known
+    keys, not silently the scenario's own value."""
+    from rfv.errors import RfvError
+
+    sc = scenarios.get("yaw-kick")
+    assert sc.s0(sigma0=0.25, v0=None)[2] == 0.25
+    with pytest.raises(RfvError, match=r"unknown initial condition sigma \(one of sigma0, sigma_dot0"):
+        sc.board_config(initial={"sigma": 0.25})

@@ -36,6 +36,8 @@ from rfv.errors import RfvError
 from rfv.model.params import Params, load_params
 from rfv.sil.board import BoardConfig
 
+INITIAL_KEYS = ("sigma0", "sigma_dot0", "alpha0", "alpha_dot0", "v0")  # what Scenario.s0 overrides
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -53,7 +55,13 @@ class Scenario:
     rotors: bool = False  # closed loop: the firmware's ESC pulses drive simulated rotors
 
     def s0(self, **override) -> list[float]:
-        v = {k: getattr(self, k) for k in ("sigma0", "sigma_dot0", "alpha0", "alpha_dot0", "v0")}
+        """The initial state (in rfv.model.dynamics.STATE_NAMES order) with ``override`` of the initial
+        conditions sigma0, sigma_dot0, alpha0, alpha_dot0 [rad, rad/s] and v0 [m/s]; None values
+        keep the scenario's."""
+        v = {k: getattr(self, k) for k in INITIAL_KEYS}
+        unknown = sorted(set(override) - set(INITIAL_KEYS))
+        if unknown:
+            raise RfvError(f"unknown initial condition {', '.join(unknown)} (one of {', '.join(INITIAL_KEYS)})")
         v.update({k: x for k, x in override.items() if x is not None})
         return [0.0, 0.0, v["sigma0"], v["alpha0"], 0.0, 0.0, v["v0"], v["sigma_dot0"], v["alpha_dot0"]]
 
