@@ -258,3 +258,22 @@ def test_clock_tick_many_equals_tick():
         got += [(int(now[j]), tuple((int(rec[j, w, 0]), int(rec[j, w, 1])) for w in range(2))) for j in range(len(now))]
     assert got == ref and a.state()[:2] == b.state()[:2]
     assert sum(r[1][0] != (int(counts[i, 0]), None) and r[1][0][0] != counts[i, 0] for i, r in enumerate(ref)) > 50
+
+
+@pytest.mark.parametrize("case", ["802.15.4-api-faults", "default", "factory-vn100"])
+def test_block_size_does_not_change_the_stream(case):
+    """The VN-100's noise is drawn per 25-period window (Vn100Sim.plan), and a command rewinds
+    the windows not begun, so a board planning 250 periods at once gives the bytes, truth,
+    state and VN-100 counters of one planning 25 at a time (and of the tick-by-tick path)."""
+    import dataclasses
+
+    from rfv.sil.board import SimBoard
+    outs = []
+    for block, reference in ((25, False), (250, False), (250, True)):
+        b = SimBoard(dataclasses.replace(_chunk_case(case), block=block))
+        b.tick_by_tick = reference
+        data = b.run(0.7) + b.run(0.8) + b.flush_radio()
+        outs.append((data, b.truth().tobytes(), b.state(), b.vn.commands, b.vn.packets_sent, b.vn.packets_corrupted))
+        b.close()
+    assert outs[0] == outs[1] == outs[2]
+    assert len(outs[0][3]) >= 2 and outs[0][4] > 900  # commands to the sensor, its output streamed

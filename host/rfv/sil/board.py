@@ -46,6 +46,9 @@ RESET_FLAGS = {name: 1 << bit for name, bit in BITS["ResetFlags"].items()}
 #: the VN-100's output are made a block at a time, and the block's periods run in few C calls;
 #: the per-block cost of the Python and numpy work is spread over this many periods
 LOCKSTEP_BLOCK = 250
+#: periods of one VN-100 noise window (Vn100Sim.plan): its output a window at a time, each
+#: window's noise drawn in one piece, so a block of any multiple of this gives the same bytes
+VN_WINDOW = 25
 
 
 def fault_record(kind: FaultKind, n: int) -> dict:
@@ -186,6 +189,9 @@ class SimBoard:
         self.fault_record: dict = {}  # the simulated no-init RAM: fault record kept across resets
         self._set_board_health(RESET_FLAGS["power_on"] | RESET_FLAGS["pin"])
         self.block = 1 if cfg.rotors is not None else max(1, int(cfg.block))
+        # the VN-100's noise windows: VN_WINDOW periods where the block is a multiple of it (the
+        # same output whatever the block), else the block
+        self.vn_window = VN_WINDOW if self.block % VN_WINDOW == 0 else self.block
         self._rows: list = []
         self._ahead: list = []  # (t0, t1, blocks, nodes) integrated, not yet given to the VN-100
         self._enc_plans = None
@@ -258,7 +264,9 @@ class SimBoard:
             self._integrate_ahead()
         t0, t1, blocks, nodes = self._ahead.pop(0)
         self._rows = blocks
-        self.vn.generate(t0, t1, plant_mod.interpolator(nodes))
+        w = self.vn_window
+        bounds = [t0] + [blocks[i][-1][0] for i in range(w - 1, len(blocks) - 1, w)] + [t1]
+        self.vn.plan(bounds, plant_mod.interpolator(nodes))
 
     def _integrate_ahead(self) -> None:
         groups, arrays = [], []
@@ -302,6 +310,7 @@ class SimBoard:
             self._reset_board(t1, fault)
         core, vn = self.core, self.vn
         boot = self._boot_t
+        vn.generate_to(t1)
         chunks = vn.deliver(t1)
         rx = b""
         if self._host_in or self.radio.has_status:
@@ -354,6 +363,7 @@ class SimBoard:
         if core.take_fault_clear():
             self.fault_record = {}
         if tx:
+            vn.rewind(t1)  # windows after this period are made after the sensor has read tx
             vn.receive(tx, t1)
         if self.rotors is not None:
             ctl = self.core_obj.control()
@@ -373,6 +383,13 @@ class SimBoard:
         elif self.truth_sink is not None:
             self.truth_sink(last)
         return self.radio.board_to_laptop(out, t1)
+
+    def prepare(self) -> None:
+        """Plan the first block now (its physics, encoder plans and VN-100 output; the first
+        call also loads the compiled physics), as the first period would: a runner calls this
+        before it starts its clock, so its factor is the run's, not the process's start."""
+        if not self._rows:
+            self._plan_block()
 
     def run(self, duration: float) -> bytes:
         """Advance ``duration`` seconds; return all port bytes (for tests and files)."""
@@ -495,6 +512,7 @@ class SimBoard:
             return 0, b""
         boot = self._boot_t
         vn, radio, core = self.vn, self.radio, self.core_obj
+        vn.generate_to(rows[-1][-1][0])
         saved = vn.delivery_state(), self._encoder_state(), self.clock.state()
         io, keep = self._chunk_io(rows, boot)
         t1s = [r[-1][0] for r in rows]
@@ -522,6 +540,7 @@ class SimBoard:
             tx = keep["ins_out"][:n_ins].tobytes()
             if n_ins == core.TAKE_CHUNK:
                 tx += core.take_ins_tx()
+            vn.rewind(t1s[k - 1])  # windows after this period are made after the sensor has read tx
             vn.receive(tx, t1s[k - 1])
         self.n += k
         lasts = [r[-1] for r in rows[:k]]

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rfv.sil.board import LOCKSTEP_BLOCK, SimBoard
+from rfv.sil.board import SimBoard
 
 
 class PtySink:
@@ -142,6 +142,8 @@ class TruthCsv:
 
 
 class FileSink:
+    has_host = False  # nothing to read: the lockstep loop need not stop for host bytes
+
     def __init__(self, path):
         self.path = str(path)
         self._f = open(path, "wb")
@@ -201,6 +203,7 @@ def run(board: SimBoard, sink, duration: float | None, realtime: bool, stop=None
     rep = RunReport()
     n_ticks = None if duration is None else int(round(duration / board.period))
     period = board.period
+    board.prepare()  # the first block planned before the clock starts (the compiled physics loaded)
     start = time.perf_counter()
     try:
         _loop(board, sink, n_ticks, realtime, stop, rep, start)
@@ -243,22 +246,24 @@ def _loop(board, sink, n_ticks, realtime, stop, rep, start) -> None:
             sink.write(out, block=not realtime)
 
 
-#: Lockstep: periods run between two reads of the host's bytes at most, the board's planned
-#: block (it runs the rest of its block in few C calls when no host bytes wait; a host byte read
-#: is delivered at the next period, as in the period-by-period loop).
-LOCKSTEP_CHUNK = LOCKSTEP_BLOCK
+#: Lockstep onto a port a host writes to: periods run between two reads of the host's bytes at
+#: most (the board runs them in few C calls when no host bytes wait; a host byte read is
+#: delivered at the next period, as in the period-by-period loop). A sink no host writes to
+#: (``FileSink``, ``has_host = False``) is run a planned block (``board.block``) at a time.
+LOCKSTEP_CHUNK = 25
 
 
 def _lockstep_loop(board, sink, n_ticks, stop, rep) -> None:
     """The lockstep loop of :func:`_loop` with its lookups hoisted (it is the hot loop)."""
     advance, read, write, host_write = board.advance, sink.read, sink.write, board.host_write
     stopped = stop.is_set if stop is not None else (lambda: False)
+    chunk = LOCKSTEP_CHUNK if getattr(sink, "has_host", True) else max(LOCKSTEP_CHUNK, board.block)
     n = rep.ticks
     while (n_ticks is None or n < n_ticks) and not stopped():
         host = read()
         if host:
             host_write(host)
-        k, out = advance(LOCKSTEP_CHUNK if n_ticks is None else min(LOCKSTEP_CHUNK, n_ticks - n))
+        k, out = advance(chunk if n_ticks is None else min(chunk, n_ticks - n))
         n += k
         rep.ticks = n
         if out:

@@ -47,6 +47,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 U32 = 1 << 32
 ENCODER_HYSTERESIS_DEG_E = 12.0  # [electrical degrees] between the up and down switch points
@@ -227,6 +228,22 @@ def _hermite_crossing(x0: float, x1: float, m0: float, m1: float, target: float,
     return u
 
 
+@njit(cache=True)
+def _play_nodes(x, y, d):
+    """QuadratureEncoder._play over the nodes ``x`` [counts] from the position ``y``, compiled:
+    the same float comparisons and clamps, node by node (half band ``d`` [counts])."""
+    out = np.empty_like(x)
+    for i in range(x.shape[0]):
+        v = x[i]
+        lo, hi = v - d, v + d
+        if y < lo:
+            y = lo
+        elif y > hi:
+            y = hi
+        out[i] = y
+    return out
+
+
 class EncoderPlan:
     """:meth:`QuadratureEncoder.sample` for a block of ticks at once: the part that depends only
     on the truth (the cell of each tick and the instant of the period's last edge crossing) is
@@ -251,8 +268,9 @@ class EncoderPlan:
             y = x
             self.y_tick = None
         else:
-            # the play operator is sequential: one float comparison per node (sample()'s _play)
-            y = np.array(enc._play(x.tolist()))
+            # the play operator is sequential: one float comparison per node (sample()'s _play,
+            # compiled)
+            y = _play_nodes(x, x[0] if enc._y is None else float(enc._y), d)
             self.y_tick = y[S::S].tolist()
         c = np.floor(y[S::S])
         self.c_now = c.astype(np.int64).tolist()  # math.floor(theta * k), exact

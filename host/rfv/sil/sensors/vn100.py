@@ -278,6 +278,9 @@ class Vn100Sim:
         self._ready: list = []  # (ready time [s], bytes, sample time or None) not yet on the wire
         self._truth = None
         self._gen_end = 0.0
+        self._windows: list = []  # the planned noise windows (plan), the first _win_i generated
+        self._win_i = 0
+        self._win_states: list = []
         self._on_wire: list[tuple[float, bytes]] = []  # (completion time, bytes) past the last step
         self._line_free = 0.0
         self.commands_received = 0
@@ -511,7 +514,94 @@ class Vn100Sim:
         :meth:`deliver`.
         """
         self._truth, self._gen_end = truth, t1
+        self._windows, self._win_i, self._win_states = [], 0, []
         self._generate(t0, t1)
+
+    def plan(self, bounds, truth) -> None:
+        """The next stretch of board time, ``bounds[0]`` to ``bounds[-1]`` [s], with ``truth``
+        covering it, cut into the noise windows [bounds[i], bounds[i + 1]): :meth:`generate_to`
+        produces its output a window at a time, each window's noise drawn as one
+        :meth:`generate` call of that window draws it, so the output does not depend on how many
+        windows are planned at once; :meth:`rewind` takes back the windows after an instant
+        before the sensor receives bytes then (a command acts on the windows not begun, as it
+        would on windows generated after it)."""
+        self._truth = truth
+        self._windows = list(zip(bounds[:-1], bounds[1:]))
+        self._win_i = 0
+        self._win_states: list = []  # the generator's state before each window generated
+
+    def generate_to(self, t: float) -> None:
+        """Generate the planned windows that begin before board time ``t`` [s]."""
+        wins, i0 = self._windows, self._win_i
+        i1 = i0
+        while i1 < len(wins) and wins[i1][0] < t:
+            i1 += 1
+        if i1 == i0:
+            return
+        one = self._single_output()
+        states = self._win_states
+        if one is None:
+            for t0, t1 in wins[i0:i1]:
+                states.append(self._window_state())
+                self._generate(t0, t1)
+                self._gen_end = t1
+        else:
+            self._generate_binary_windows(one, wins[i0:i1], states)
+            self._gen_end = wins[i1 - 1][1]
+        self._win_i = i1
+
+    def rewind(self, t: float) -> None:
+        """Take back the generated windows beginning at or after ``t`` [s]: their output leaves
+        the queue (it is not on the wire: it begins after t) and the noise generator returns to
+        its state before them (and the packet counters to theirs); they are generated again by
+        :meth:`generate_to`."""
+        wins = self._windows
+        i = self._win_i
+        while i > 0 and wins[i - 1][0] >= t:
+            i -= 1
+        if i == self._win_i:
+            return
+        t_cut = wins[i][0]
+        self._ready = [c for c in self._ready if c[2] is None or c[2] < t_cut]
+        self.rng.bit_generator.state, self.packets_sent, self.packets_corrupted = self._win_states[i]
+        del self._win_states[i:]
+        self._win_i = i
+        self._gen_end = t_cut
+
+    def _window_state(self):
+        """What generating a window changes besides the queue: the noise generator, the counters."""
+        return self.rng.bit_generator.state, self.packets_sent, self.packets_corrupted
+
+    def _single_output(self):
+        """The one binary output active on the wired port when nothing else is (no ASCII output,
+        no silence or CRC faults, not paused), else None."""
+        f = self.faults
+        if self.async_paused or self.ador == 1 or f.silent_windows or f.crc_error_windows or f.crc_error_probability > 0:
+            return None
+        active = [b for reg, b in self.binary.items() if b.active(self.port)]
+        return active[0] if len(active) == 1 else None
+
+    def _generate_binary_windows(self, b, wins, states) -> None:
+        """:meth:`_generate` of each window for the one binary output ``b``, the samples of all
+        windows measured at once: each window's noise is drawn as its own call draws it
+        (attitude then rate, for its samples), the rest is elementwise, the same floats."""
+        ks_all, noise_a, noise_g = [], [], []
+        rng, sigma = self.rng, self.noise.gyro_sigma()
+        for t0, t1 in wins:
+            states.append(self._window_state())
+            if t1 <= t0:
+                continue
+            k = self._base_indices(t0, t1)
+            ks = k[k % b.rate_divisor == 0]
+            if ks.size:
+                n = ks.size
+                noise_a.append(rng.normal(0.0, 1.0, (n, 3)))
+                noise_g.append(rng.normal(0.0, sigma, (n, 3)))
+                ks_all.append(ks)
+        if ks_all:
+            noise = np.concatenate(noise_a), np.concatenate(noise_g)
+            self._ready.extend(self._binary_packets(np.concatenate(ks_all), b, self._truth, noise))
+            self._ready.sort(key=lambda c: c[0])
 
     def _generate(self, t0: float, t1: float) -> None:
         if self.async_paused or t1 <= t0:
@@ -634,23 +724,26 @@ class Vn100Sim:
         self.generate(t0, t1, truth)
         return self.deliver(t1)
 
-    def measure(self, times: np.ndarray, truth):
-        """Noisy sensor readings at ``times``: (yaw, pitch, roll) [rad] (n,3), omega^S [rad/s] (n,3)."""
+    def measure(self, times: np.ndarray, truth, noise=None):
+        """Noisy sensor readings at ``times``: (yaw, pitch, roll) [rad] (n,3), omega^S [rad/s] (n,3).
+        ``noise``: the (attitude, rate) draws of these samples, if already drawn (else drawn
+        here: standard normal (n,3), then normal with the rate sigma (n,3))."""
         C_IB, omega_b = truth(times)
         C_NS = c_ns_from_c_ib(C_IB, self.mounting)
         yaw, pitch, roll = euler321_from_matrix(C_NS)
         ypr = np.stack([yaw, pitch, roll], -1)
         n = len(times)
-        ypr = ypr + np.asarray(self.noise.attitude_bias) + self.rng.normal(0.0, 1.0, (n, 3)) * \
-            np.asarray(self.noise.attitude_noise)
+        za = self.rng.normal(0.0, 1.0, (n, 3)) if noise is None else noise[0]
+        ypr = ypr + np.asarray(self.noise.attitude_bias) + za * np.asarray(self.noise.attitude_noise)
         ypr[:, 0] = (ypr[:, 0] + math.pi) % (2 * math.pi) - math.pi  # yaw in [-180, 180) deg
         omega_s = np.asarray(omega_b, dtype=float) @ self.mounting  # omega^S = M^T omega^B
-        omega_s = omega_s + self.gyro_bias + self.rng.normal(0.0, self.noise.gyro_sigma(), (n, 3))
+        zg = self.rng.normal(0.0, self.noise.gyro_sigma(), (n, 3)) if noise is None else noise[1]
+        omega_s = omega_s + self.gyro_bias + zg
         return ypr, omega_s, C_NS
 
-    def _binary_packets(self, ks: np.ndarray, b: _BinaryOutput, truth) -> list[tuple[float, bytes]]:
+    def _binary_packets(self, ks: np.ndarray, b: _BinaryOutput, truth, noise=None) -> list[tuple[float, bytes]]:
         times = self.phase_s + ks / BASE_RATE_HZ
-        ypr, omega_s, C_NS = self.measure(times, truth)
+        ypr, omega_s, C_NS = self.measure(times, truth, noise)
         n = len(times)
         # the packets as one numpy structured array (fields in bit order, little-endian)
         dt = [("sync", "u1"), ("group", "u1"), ("mask", "<u2")]
