@@ -160,6 +160,29 @@ bool FrameParser::push(uint8_t byte) {
     return scan();
 }
 
+bool FrameParser::push_some(const uint8_t* data, std::size_t len, std::size_t* used) {
+    if (len == 0) {
+        *used = 0;
+        return false;
+    }
+    if (ready_) {
+        drop(frame_.len + kFrameOverhead);
+        ready_ = false;
+    }
+    // scan() decides nothing on a frame start until its header is complete, and then nothing
+    // until the whole frame is there: the bytes up to there are only stored. A buffered frame
+    // start with a whole header has passed the header checks (scan() drops it otherwise).
+    std::size_t n = 1;
+    if (n_ == 0 ? data[0] == kSync : buf_[0] == kSync) {
+        n = n_ < kHeaderSize ? kHeaderSize - n_ : buf_[1] + kFrameOverhead - n_;
+    }
+    if (n > len) n = len;
+    std::memcpy(buf_ + n_, data, n);
+    n_ += n;
+    *used = n;
+    return scan();
+}
+
 // ------------------------------------------------------------------------------------- XBee
 
 namespace {

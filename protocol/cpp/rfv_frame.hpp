@@ -60,6 +60,12 @@ public:
     explicit FrameParser(Accept accept = Accept::any) : accept_(accept) {}
     // Adds one byte; true when a complete, CRC-checked frame is available in frame().
     bool push(uint8_t byte);
+    // The same for the first bytes of data[0..len): takes them up to the next byte at which the
+    // parser has a decision to make (the end of a frame's header, the end of the frame; one
+    // byte of anything else), sets *used to how many (at least one if len > 0) and returns what
+    // push() of the last of them would: the frames and counters are those of push() byte by
+    // byte, with one call per frame part instead of one per byte.
+    bool push_some(const uint8_t* data, std::size_t len, std::size_t* used);
     // Releases the current frame and looks for another complete frame among the bytes
     // already buffered (possible after a CRC failure); true if one is available.
     bool next();

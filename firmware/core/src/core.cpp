@@ -102,52 +102,69 @@ size_t Core::feed_radio(const uint8_t* data, size_t len) {
 }
 
 void Core::poll(uint64_t now_us) {
-    uint8_t b;
-    while (ins_rx_.pop_one(&b)) {
-        vn_parser_.push(b);
-        for (;;) {
-            const Vn100Parser::Event ev = vn_parser_.next();
-            if (ev == Vn100Parser::Event::None) break;
-            if (ev == Vn100Parser::Event::Sample) {
-                const Vn100Sample& s = vn_parser_.sample();
-                bool finite = true;
-                for (int i = 0; i < 3; ++i)
-                    finite = finite && std::isfinite(s.ypr_deg[i]) && std::isfinite(s.rate[i]);
-                if (!finite) continue;  // a CRC-valid packet with NaN is not a usable sample
-                ins_ = s;
-                have_ins_ = true;
-                ins_new_ = true;  // attitude computed once, at the tick that latches it
-                ins_us_ = now_us;
-                vn_config_.on_sample(now_us);
-            } else {
-                vn_config_.on_line(vn_parser_.line(), vn_parser_.line_len(), now_us);
+    // The receive queues are read in place, a run of bytes at a time (peek/consume), and the
+    // parsers store a packet's bytes up to the next one they decide on (push_some): the same
+    // events in the same order as byte by byte, without a parser call per byte.
+    const uint8_t* data;
+    size_t avail;
+    while ((avail = ins_rx_.peek(&data)) > 0) {
+        for (size_t used = 0; used < avail;) {
+            used += vn_parser_.push_some(data + used, avail - used);
+            for (;;) {
+                const Vn100Parser::Event ev = vn_parser_.next();
+                if (ev == Vn100Parser::Event::None) break;
+                if (ev == Vn100Parser::Event::Sample) {
+                    const Vn100Sample& s = vn_parser_.sample();
+                    bool finite = true;
+                    for (int i = 0; i < 3; ++i)
+                        finite = finite && std::isfinite(s.ypr_deg[i]) && std::isfinite(s.rate[i]);
+                    if (!finite) continue;  // a CRC-valid packet with NaN is not a usable sample
+                    ins_ = s;
+                    have_ins_ = true;
+                    ins_new_ = true;  // attitude computed once, at the tick that latches it
+                    ins_us_ = now_us;
+                    vn_config_.on_sample(now_us);
+                } else {
+                    vn_config_.on_line(vn_parser_.line(), vn_parser_.line_len(), now_us);
+                }
             }
         }
+        ins_rx_.consume(avail);
     }
     char cmd[48];
     const size_t n = vn_config_.poll(now_us, cmd, sizeof cmd);
     if (n > 0) ins_tx_.push_all(reinterpret_cast<const uint8_t*>(cmd), n);
 
     poll_us_ = now_us;
-    while (radio_rx_.pop_one(&b)) {
+    while ((avail = radio_rx_.peek(&data)) > 0) {
         if (cfg_.xbee_mode != 0) {
-            if (xbee_rx_.push(b)) {
-                do {
-                    for (size_t i = 0; i < xbee_rx_.len(); ++i) on_host_byte(xbee_rx_.data()[i]);
-                } while (xbee_rx_.next());
+            for (size_t used = 0; used < avail;) {
+                size_t k = 0;
+                const bool got = xbee_rx_.push_some(data + used, avail - used, &k);
+                used += k;
+                if (got) {
+                    do {
+                        on_host_bytes(xbee_rx_.data(), xbee_rx_.len());
+                    } while (xbee_rx_.next());
+                }
             }
         } else {
-            on_host_byte(b);
+            on_host_bytes(data, avail);
         }
+        radio_rx_.consume(avail);
     }
 }
 
-void Core::on_host_byte(uint8_t b) {
+void Core::on_host_bytes(const uint8_t* data, size_t len) {
     const uint32_t crc_before = host_parser_.crc_failures();
-    if (host_parser_.push(b)) {
-        do {
-            handle_frame(host_parser_.frame());
-        } while (host_parser_.next());
+    for (size_t used = 0; used < len;) {
+        size_t k = 0;
+        if (host_parser_.push_some(data + used, len - used, &k)) {
+            do {
+                handle_frame(host_parser_.frame());
+            } while (host_parser_.next());
+        }
+        used += k;
     }
     host_rx_errors_ += host_parser_.crc_failures() - crc_before;
 }

@@ -42,6 +42,32 @@ void Vn100Parser::push(uint8_t b) {
     buf_[len_++] = b;
 }
 
+size_t Vn100Parser::push_some(const uint8_t* data, size_t len) {
+    if (len == 0) return 0;
+    if (len_ == sizeof buf_) drop(1);  // as push()
+    // next() decides nothing on a binary packet until its 4th byte (group and fields) and its
+    // 38th (CRC): up to there the bytes are only stored. A buffered packet start has passed the
+    // header check if it has 4 bytes or more (next() drops it otherwise).
+    // On an ASCII line it decides at a '\n', at a byte that cannot be in a line and when the
+    // line outgrows kMaxLine: the bytes are taken up to the first of these.
+    const uint8_t first = len_ == 0 ? data[0] : buf_[0];
+    size_t n = 1;
+    if (first == kSync) {
+        n = (len_ < 4 ? 4 : kPacketLen) - len_;
+        if (n > len) n = len;
+    } else if (first == '$') {
+        const size_t cap = len_ <= kMaxLine ? kMaxLine + 1 - len_ : 1;  // len_ <= kMaxLine between calls
+        n = 0;
+        while (n < len && n < cap) {
+            const uint8_t c = data[n++];
+            if (c == '\n' || (c != '\r' && (c < 0x20 || c > 0x7E))) break;
+        }
+    }
+    std::memcpy(buf_ + len_, data, n);
+    len_ += n;
+    return n;
+}
+
 void Vn100Parser::drop(size_t n) {
     if (n >= len_) {
         len_ = 0;

@@ -65,6 +65,30 @@ bool XbeeRx::push(uint8_t b) {
     return scan();
 }
 
+bool XbeeRx::push_some(const uint8_t* data, size_t len, size_t* used) {
+    if (len == 0) {
+        *used = 0;
+        return false;
+    }
+    if (escaped_ || n_ == sizeof buf_) {
+        *used = 1;
+        return push(data[0]);
+    }
+    // scan() decides nothing on a frame start until its length field is complete (3 bytes)
+    // and then nothing until the whole frame is there: the bytes up to there are only stored.
+    // A buffered frame start with 3 bytes or more has passed the length check (scan() drops
+    // it otherwise).
+    size_t n = 1;
+    if (n_ == 0 ? data[0] == 0x7E : buf_[0] == 0x7E) {
+        n = n_ < 3 ? 3 - n_ : ((size_t(buf_[1]) << 8) | buf_[2]) + 4 - n_;
+    }
+    if (n > len) n = len;
+    std::memcpy(buf_ + n_, data, n);
+    n_ += n;
+    *used = n;
+    return scan();
+}
+
 bool XbeeRx::scan() {
     for (;;) {
         while (n_ > 0 && buf_[0] != 0x7E) drop(1);

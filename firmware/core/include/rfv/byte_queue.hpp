@@ -44,6 +44,18 @@ public:
         return n;
     }
 
+    // The bytes at the front up to the end of the buffer (the rest, after the wrap, comes with
+    // the next call): *data points at them, the return value is how many. Consumed by
+    // consume(n) with n at most that many, so a parser reads them in place, without a copy.
+    size_t peek(const uint8_t** data) const {
+        *data = buf_ + tail_;
+        return count_ < N - tail_ ? count_ : N - tail_;
+    }
+    void consume(size_t n) {
+        tail_ = (tail_ + n) % N;
+        count_ -= n;
+    }
+
     bool pop_one(uint8_t* b) {
         if (count_ == 0) return false;
         *b = buf_[tail_];

@@ -83,7 +83,7 @@ public:
     void set_control_mode(uint8_t mode) { control_.set_mode(mode); }
 
 private:
-    void on_host_byte(uint8_t b);
+    void on_host_bytes(const uint8_t* data, size_t len);
     void handle_frame(const proto::FrameView& f);
     template <class Msg>
     void send(const Msg& m, bool is_telemetry, bool* saturated = nullptr);

@@ -47,6 +47,12 @@ public:
     void reset();
     // Appends one received byte. Call next() until it returns None after each push.
     void push(uint8_t b);
+    // Appends the first bytes of data[0..len) up to the next byte at which the parser has a
+    // decision to make (the end of a packet's header, the end of a packet; one byte of an ASCII
+    // line or of garbage) and returns how many it took (at least one if len > 0). Call next()
+    // until it returns None after each call: the events and counters are those of push() byte
+    // by byte, while a 38-byte packet costs three calls instead of 38.
+    size_t push_some(const uint8_t* data, size_t len);
     // Processes buffered bytes until an event or until more bytes are needed.
     Event next();
 

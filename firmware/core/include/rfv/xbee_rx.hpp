@@ -27,6 +27,12 @@ public:
     // Adds a byte; returns true when a 0x90 frame completed: its RF data is data()[0..len()).
     // Usage: if (rx.push(b)) { do { use(rx.data(), rx.len()); } while (rx.next()); }
     bool push(uint8_t b);
+    // The same for the first bytes of data[0..len): takes them up to the next byte at which the
+    // receiver has a decision to make (API mode 1: the end of a frame's length field, the end
+    // of the frame; API mode 2: one byte), sets *used to how many (at least one if len > 0)
+    // and returns what push() of the last of them would: the frames and counters are those of
+    // push() byte by byte.
+    bool push_some(const uint8_t* data, size_t len, size_t* used);
     // Looks for another complete frame among the bytes already buffered.
     bool next() { return escaped_ ? false : scan(); }
     const uint8_t* data() const { return rf_; }
