@@ -141,8 +141,7 @@ public:
         const std::size_t frame = frame_size();
         if (frame == 0 || cap < frame) return 0;
         const std::size_t len = frame - kFrameOverhead;
-        uint8_t* p = out + kHeaderSize;
-        std::memset(p, 0, len);
+        uint8_t* p = out + kHeaderSize;  // every byte of it is written below (no memset)
         detail::put_u32(p + L::kFirstIndexOffset, first_index_);
         detail::put_u32(p + L::kTFirstOffset, t_[0]);
         p[L::kCountOffset] = static_cast<uint8_t>(n_);
@@ -161,19 +160,33 @@ public:
         std::memcpy(first, first_, t_off);
         std::memcpy(first + t_off, first_ + t_off + t_len, L::kSamplePayloadSize - t_off - t_len);
         // the residuals add() computed, with the chosen predictor, of the fields that have bits
-        uint8_t live[L::kFields], wl[L::kFields], pl[L::kFields];
+        // (where in a sample's z_ row, and how wide): LSB first as BitWriter writes them, 16
+        // bits stored at a time (every residual fits its width: no mask)
+        uint8_t at[L::kFields], wl[L::kFields];
         std::size_t nl = 0;
         for (std::size_t i = 0; i < L::kFields; ++i) {
             if (width[i] == 0) continue;
-            live[nl] = static_cast<uint8_t>(i);
-            wl[nl] = width[i];
-            pl[nl++] = pred[i];
+            at[nl] = static_cast<uint8_t>(pred[i] * L::kFields + i);
+            wl[nl++] = width[i];
         }
-        batch::BitWriter r(first + L::kFirstSize);
+        uint8_t* r = first + L::kFirstSize;
+        uint32_t acc = 0;
+        unsigned bits = 0;  // < 16 between residuals
         for (std::size_t s = 1; s < n_; ++s) {
-            for (std::size_t j = 0; j < nl; ++j) r.put(z_[s][pl[j]][live[j]], wl[j]);
+            const uint16_t* z = &z_[s][0][0];
+            for (std::size_t j = 0; j < nl; ++j) {
+                acc |= uint32_t(z[at[j]]) << bits;
+                bits += wl[j];
+                if (bits >= 16) {
+                    detail::put_u16(r, static_cast<uint16_t>(acc));
+                    r += 2;
+                    acc >>= 16;
+                    bits -= 16;
+                }
+            }
         }
-        r.flush();
+        if (bits > 0) *r++ = static_cast<uint8_t>(acc);
+        if (bits > 8) *r = static_cast<uint8_t>(acc >> 8);
         const std::size_t n = seal_frame(L::Header::kId, seq, len, out);
         clear();
         return n;

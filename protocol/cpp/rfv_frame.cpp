@@ -200,6 +200,21 @@ bool put(uint8_t b, bool escaped, uint8_t* out, std::size_t cap, std::size_t* n)
     return true;
 }
 
+// Sum of data[0..len) modulo 2^32 (the API checksum needs its low byte): four bytes per load,
+// added as two 16-bit lanes (a lane overflows only after 128 words, twice kXbeeMaxRfPayload).
+unsigned byte_sum(const uint8_t* data, std::size_t len) {
+    uint32_t lanes = 0;
+    std::size_t i = 0;
+    for (; i + 4 <= len; i += 4) {
+        uint32_t w;
+        std::memcpy(&w, data + i, 4);
+        lanes += (w & 0x00FF00FFu) + ((w >> 8) & 0x00FF00FFu);
+    }
+    unsigned sum = (lanes & 0xFFFFu) + (lanes >> 16);
+    for (; i < len; ++i) sum += data[i];
+    return sum;
+}
+
 }  // namespace
 
 std::size_t xbee_transmit_request(const XbeeTxOptions& opt, const uint8_t* rf, std::size_t rf_len,
@@ -218,18 +233,21 @@ std::size_t xbee_transmit_request(const XbeeTxOptions& opt, const uint8_t* rf, s
     head[h++] = opt.radius;
     head[h++] = opt.options;
     std::size_t n = 0;
-    out[n++] = kXbeeStart;
     unsigned sum = 0;
-    for (std::size_t i = 0; i < h; ++i) {
-        if (i >= 2) sum += head[i];
-        if (!put(head[i], opt.escaped, out, cap, &n)) return 0;
-    }
-    if (!opt.escaped) {  // API mode 1: the RF data as it is (the hot path: one batch per request)
-        if (n + rf_len + 1 > cap) return 0;
+    for (std::size_t i = 2; i < h; ++i) sum += head[i];
+    if (!opt.escaped) {  // API mode 1: header and RF data as they are (the hot path: one batch per request)
+        if (1 + h + rf_len + 1 > cap) return 0;
+        out[n++] = kXbeeStart;
+        std::memcpy(out + n, head, h);
+        n += h;
         std::memcpy(out + n, rf, rf_len);
         n += rf_len;
-        for (std::size_t i = 0; i < rf_len; ++i) sum += rf[i];
+        sum += byte_sum(rf, rf_len);
     } else {
+        out[n++] = kXbeeStart;
+        for (std::size_t i = 0; i < h; ++i) {
+            if (!put(head[i], opt.escaped, out, cap, &n)) return 0;
+        }
         for (std::size_t i = 0; i < rf_len; ++i) {
             sum += rf[i];
             if (!put(rf[i], opt.escaped, out, cap, &n)) return 0;

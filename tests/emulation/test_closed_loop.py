@@ -16,6 +16,7 @@ from closedloop import record_closed_loop
 
 CONTROL_BUDGET = int(0.10 * em.STM32_CYCLES_PER_PERIOD)  # 43,200
 CORE_BUDGET = int(0.05 * em.STM32_CYCLES_PER_PERIOD)  # the rest of the core (tests/emulation/test_cycle_budget.py)
+CORE_MARGIN = int(0.045 * em.STM32_CYCLES_PER_PERIOD)  # 19,440: the budget with a margin
 
 
 #: The links the closed loop runs on: the simulated board's default (transparent XBee, one
@@ -53,15 +54,20 @@ def test_closed_loop_host_and_arm_identical(closed_loop_ticks, arm_image):
         assert len(tel) == sum(b.count for b in batches) and len(tel) >= n / k - 2 * max(b.count for b in batches)
 
 
-_CYCLES: dict = {}
+_RUNS: dict = {}
+
+
+def _run(closed_loop_ticks, arm_image):
+    """The emulated run of the tick file on the Cortex-M7 (emulated once per file)."""
+    path = closed_loop_ticks[0]
+    if str(path) not in _RUNS:
+        _RUNS[str(path)] = em.emulate(path, image=arm_image)
+    return _RUNS[str(path)]
 
 
 def _cycles(closed_loop_ticks, arm_image):
-    """Instructions of every cycle of the tick file on the emulated Cortex-M7 (emulated once)."""
-    path, k_arm, n = closed_loop_ticks
-    if str(path) not in _CYCLES:
-        _CYCLES[str(path)] = em.emulate(path, image=arm_image).cycle_instructions.astype(np.int64)
-    return _CYCLES[str(path)], k_arm
+    """Instructions of every cycle of the tick file on the emulated Cortex-M7, and the ARM tick."""
+    return _run(closed_loop_ticks, arm_image).cycle_instructions.astype(np.int64), closed_loop_ticks[1]
 
 
 def test_controller_and_allocation_within_ten_percent(closed_loop_ticks, arm_image):
@@ -79,16 +85,18 @@ def test_controller_and_allocation_within_ten_percent(closed_loop_ticks, arm_ima
     assert 0 < control_median and control_worst <= CONTROL_BUDGET
 
 
-def test_whole_cycle_within_five_percent(closed_loop_ticks, arm_image, request):
-    """The whole cycle, controller included, within the firmware's budget of 5 %."""
-    if "api-802.15.4" in request.node.name:
-        # Armed on the batch link in API mode, 19 of 1,608 cycles exceed the 5 % budget (worst
-        # 27,081): the link's own spikes (up to 20,894 disarmed, within the budget; none on the
-        # transparent link) plus the controller (within its 10 %, test above). Strict: the
-        # test fails as soon as the armed cycle fits, and this mark must go.
-        request.applymarker(pytest.mark.xfail(strict=True, reason="armed on the API batch link the cycle exceeds the "
-                                              "firmware's 5 % (worst 27,081 of 21,600 instructions)"))
+def test_whole_cycle_within_five_percent(closed_loop_ticks, arm_image):
+    """The whole cycle, controller included, within the firmware's budget of 5 %, with a margin:
+    every cycle of the run (boot, disarmed, armed, the ramp) at most 4.5 %. On the API batch
+    link the receive parsers take a run of bytes per call and the batch frame is packed, summed
+    and framed without a per-byte call, so a finished batch, a Reference frame from the laptop
+    and a saturated allocation may fall on one tick and still fit."""
+    run = _run(closed_loop_ticks, arm_image)
     c, k_arm = _cycles(closed_loop_ticks, arm_image)
-    print(f"whole cycle: worst {int(c.max())} (armed or not), {int(c[5:k_arm].max())} disarmed before arming; "
-          f"{int((c > CORE_BUDGET).sum())} of {len(c)} cycles above 5 %")
-    assert int(c.max()) <= CORE_BUDGET, int(c.max())
+    worst = {name: int(np.asarray(v).max()) for name, v in run.per_class.items()}
+    print(f"whole cycle: worst {int(c.max())} at cycle {int(c.argmax())} (armed or not), "
+          f"{int(c[5:k_arm].max())} disarmed before arming, {int(c[k_arm:].max())} armed; "
+          f"{int((c > CORE_BUDGET).sum())} of {len(c)} cycles above 5 %, "
+          f"{int((c > CORE_MARGIN).sum())} above 4.5 %; worst per call class {worst}")
+    assert int((c > CORE_BUDGET).sum()) == 0
+    assert int(c.max()) <= CORE_MARGIN, int(c.max())

@@ -51,6 +51,14 @@ size_t Vn100Parser::push_some(const uint8_t* data, size_t len) {
     // On an ASCII line it decides at a '\n', at a byte that cannot be in a line and when the
     // line outgrows kMaxLine: the bytes are taken up to the first of these.
     const uint8_t first = len_ == 0 ? data[0] : buf_[0];
+    if (len_ == 0 && first != kSync && first != '$') {
+        // garbage (a sensor at another baud, say): next() would discard it byte by byte up to
+        // the next possible start of a packet or a line; counted the same way, not stored
+        size_t k = 1;
+        while (k < len && data[k] != kSync && data[k] != '$') ++k;
+        discarded_ += uint32_t(k);
+        return k;
+    }
     size_t n = 1;
     if (first == kSync) {
         n = (len_ < 4 ? 4 : kPacketLen) - len_;
