@@ -121,3 +121,39 @@ def test_cycle_cost(tmp_path):
     print(f"emulation: {ticks_total} ticks in {emu_wall:.2f} s of QEMU "
           f"({1e6 * emu_wall / ticks_total:.0f} us per cycle); host replay of the same ticks "
           f"{host_wall:.2f} s ({1e6 * host_wall / ticks_total:.0f} us per cycle, ctypes included)")
+
+
+#: The closed loop (boot, ARM, 2 s rolling and turning, DISARM, the ramp) on the simulated board's
+#: default transparent link and on the firmware's default, TelemetryBatch frames in XBee API mode
+#: sized for 802.15.4 (tests/emulation/test_closed_loop.py asserts the budget on both).
+CLOSED_LOOP_LINKS = {"transparent": {}, "api-802.15.4": dict(xbee="api", radio="802.15.4", laptop_api=False)}
+
+
+@pytest.mark.slow
+def test_closed_loop_cycle_cost(tmp_path):
+    """Worst cycle armed and disarmed on both links, by call class, with the ratio of the API
+    batch link's worst armed cycle to the transparent link's (the baseline, measured in this run:
+    the same firmware and trajectory, one Telemetry frame per period and no XBee framing)."""
+    from closedloop import record_closed_loop
+
+    image = em.ensure_image()
+    print(f"\nclosed loop on the emulated Cortex-M7, instructions per 2 ms cycle (of {PERIOD:,}; "
+          f"budget {int(BUDGET * PERIOD):,} = 5 %, test margin {int(0.045 * PERIOD):,} = 4.5 %)")
+    head = (f"{'link':<16}{'ticks':>6}{'disarmed worst':>16}{'armed median':>14}{'armed worst':>13}"
+            f"{'> 5 %':>7}{'> 4.5 %':>9}   worst split (feed/poll/tick/take)")
+    print(head)
+    print("-" * len(head))
+    worst_armed = {}
+    for link, board in CLOSED_LOOP_LINKS.items():
+        path, k_arm, _n = record_closed_loop(tmp_path / f"closed-loop-{link}.ticks", **board)
+        r = em.emulate(path, image=image)
+        c = r.cycle_instructions.astype(np.int64)
+        armed = c[k_arm:]
+        k = int(np.argmax(c))
+        split = "/".join(str(int(r.per_class[n][k])) for n in ("feed", "poll", "tick", "take"))
+        worst_armed[link] = int(armed.max())
+        print(f"{link:<16}{r.ticks:>6}{int(c[5:k_arm].max()):>9} {_pct(c[5:k_arm].max())}"
+              f"{int(np.median(armed)):>14}{int(armed.max()):>6} {_pct(armed.max())}"
+              f"{int((c > BUDGET * PERIOD).sum()):>7}{int((c > 0.045 * PERIOD).sum()):>9}   {split}")
+    ratio = worst_armed["api-802.15.4"] / worst_armed["transparent"]
+    print(f"worst armed cycle, API batch link / transparent link (baseline, this run): {ratio:.2f} x")

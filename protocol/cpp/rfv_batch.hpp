@@ -76,7 +76,7 @@ public:
     uint32_t first_index() const { return first_index_; }
     uint8_t decimation() const { return decimation_; }
     // Frame bytes finish() writes now (0 if empty).
-    std::size_t frame_size() const { return n_ == 0 ? 0 : size_for(n_, zmax_) + kFrameOverhead; }
+    std::size_t frame_size() const { return n_ == 0 ? 0 : batch::payload_size<L>(n_, total_width_) + kFrameOverhead; }
 
 private:
     // Appends the sample of the last add() (last_*).
@@ -86,6 +86,8 @@ private:
         const uint8_t decimation = last_decimation_;
         const bool sat = last_sat_;
         uint16_t u[L::kFields];
+        // the per-field loops unrolled (kBits and kOffset then constants): add() runs every tick
+#pragma GCC unroll 16
         for (std::size_t i = 0; i < L::kFields; ++i) {
             u[i] = L::kBits[i] == 8 ? p[L::kOffset[i]] : detail::get_u16(p + L::kOffset[i]);
         }
@@ -108,27 +110,53 @@ private:
         uint16_t zs[2][L::kFields];  // this sample's zigzag residuals: previous, linear predictor
         const uint16_t* prev = u_[n_ - 1];
         const uint16_t* prev2 = n_ >= 2 ? u_[n_ - 2] : prev;
+        bool grew = false;  // a largest residual grew: the choice of widths may change
+#pragma GCC unroll 16
         for (std::size_t i = 0; i < L::kFields; ++i) {
             if (i == L::kTimeField) {
                 const int64_t r = static_cast<int32_t>(t - t_[n_ - 1] - uint32_t(decimation_) * L::kTimeStep);
                 if (r < -32768 || r > 32767) return false;
                 const uint16_t z = static_cast<uint16_t>(batch::zigzag(static_cast<int32_t>(r)));
-                if (z > zmax[i][0]) zmax[i][0] = zmax[i][1] = z;
+                if (z > zmax[i][0]) {
+                    zmax[i][0] = zmax[i][1] = z;
+                    grew = true;
+                }
                 zs[0][i] = zs[1][i] = z;
                 continue;
             }
             const uint16_t z0 = residual_z(i, u[i], prev[i]);
             const uint16_t z1 = residual_z(i, u[i], static_cast<uint16_t>(2u * prev[i] - prev2[i]));
-            if (z0 > zmax[i][0]) zmax[i][0] = z0;
-            if (z1 > zmax[i][1]) zmax[i][1] = z1;
+            if (z0 > zmax[i][0]) {
+                zmax[i][0] = z0;
+                grew = true;
+            }
+            if (z1 > zmax[i][1]) {
+                zmax[i][1] = z1;
+                grew = true;
+            }
             zs[0][i] = z0;
             zs[1][i] = z1;
         }
-        if (size_for(n_ + 1, zmax) + kFrameOverhead > budget_) return false;
+        // The predictors and widths are a function of zmax (choose()): kept from the last add
+        // unless a largest residual grew, so neither this check nor finish() recomputes them.
+        uint8_t pred[L::kFields];
+        uint8_t width[L::kFields];
+        unsigned total = total_width_;
+        if (grew) {
+            choose(zmax, pred, width);
+            total = 0;
+            for (std::size_t i = 0; i < L::kFields; ++i) total += width[i];
+        }
+        if (batch::payload_size<L>(n_ + 1, total) + kFrameOverhead > budget_) return false;
         std::memcpy(z_[n_], zs, sizeof zs);
         std::memcpy(u_[n_], u, sizeof u);
         t_[n_] = t;
         std::memcpy(zmax_, zmax, sizeof zmax);
+        if (grew) {
+            std::memcpy(pred_, pred, sizeof pred);
+            std::memcpy(width_, width, sizeof width);
+            total_width_ = total;
+        }
         ++n_;
         if (saturated != nullptr) *saturated = sat;
         return true;
@@ -138,17 +166,16 @@ public:
     // Writes the batch as one frame with sequence number seq into out[0..cap) and empties the
     // encoder. Returns the frame length; 0 if empty or cap is too small (then nothing changes).
     std::size_t finish(uint8_t seq, uint8_t* out, std::size_t cap) {
-        const std::size_t frame = frame_size();
-        if (frame == 0 || cap < frame) return 0;
-        const std::size_t len = frame - kFrameOverhead;
+        if (n_ == 0) return 0;
+        const uint8_t* pred = pred_;  // choose(zmax_), kept by add()
+        const uint8_t* width = width_;
+        const std::size_t len = batch::payload_size<L>(n_, total_width_);
+        if (cap < len + kFrameOverhead) return 0;
         uint8_t* p = out + kHeaderSize;  // every byte of it is written below (no memset)
         detail::put_u32(p + L::kFirstIndexOffset, first_index_);
         detail::put_u32(p + L::kTFirstOffset, t_[0]);
         p[L::kCountOffset] = static_cast<uint8_t>(n_);
         p[L::kDecimationOffset] = decimation_;
-        uint8_t pred[L::kFields];
-        uint8_t width[L::kFields];
-        choose(zmax_, pred, width);
         batch::BitWriter d(p + L::kHeaderSize);
         for (std::size_t i = 0; i < L::kFields; ++i) {
             if (i != L::kTimeField) d.put(pred[i], 1);
@@ -195,6 +222,9 @@ public:
     void clear() {
         n_ = 0;
         std::memset(zmax_, 0, sizeof zmax_);
+        std::memset(pred_, 0, sizeof pred_);  // choose() of zmax_ all zero
+        std::memset(width_, 0, sizeof width_);
+        total_width_ = 0;
     }
 
 private:
@@ -220,15 +250,6 @@ private:
         }
     }
 
-    static std::size_t size_for(std::size_t count, const uint16_t (&zmax)[L::kFields][2]) {
-        uint8_t pred[L::kFields];
-        uint8_t width[L::kFields];
-        choose(zmax, pred, width);
-        unsigned total = 0;
-        for (std::size_t i = 0; i < L::kFields; ++i) total += width[i];
-        return batch::payload_size<L>(count, total);
-    }
-
     uint16_t u_[L::kMaxSamples][L::kFields] = {};  // wire values (time field: see t_)
     // zigzag residuals of samples 1.. against the previous sample [0] and the linear
     // extrapolation [1] (the time field: its one residual in both)
@@ -244,6 +265,9 @@ private:
     uint8_t decimation_ = 1;
     std::size_t n_ = 0;
     std::size_t budget_ = kMaxFrameSize;
+    uint8_t pred_[L::kFields] = {};   // choose(zmax_): predictor and width per field
+    uint8_t width_[L::kFields] = {};
+    unsigned total_width_ = 0;        // sum of width_
 };
 
 // Decodes a batch payload: calls f(index, wide_time, sample) for each sample in order (index

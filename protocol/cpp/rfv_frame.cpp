@@ -8,16 +8,24 @@ namespace proto {
 
 namespace {
 
-// CRC-16 table of the CCITT polynomial 0x1021 (any init: CCITT-FALSE, XMODEM), built at compile time.
+// CRC-16 tables of the CCITT polynomial 0x1021 (any init: CCITT-FALSE, XMODEM), built at compile
+// time: v[0][x] is the register after the byte x << 8 (the usual one-byte table), v[k][x] the
+// same carried through k more zero bytes, so that four bytes cost four table reads (slicing by
+// four).
 struct CrcTable {
-    uint16_t v[256];
+    uint16_t v[4][256];
     constexpr CrcTable() : v() {
         for (unsigned i = 0; i < 256; ++i) {
             uint16_t c = static_cast<uint16_t>(i << 8);
             for (int k = 0; k < 8; ++k) {
                 c = static_cast<uint16_t>((c & 0x8000u) ? ((c << 1) ^ 0x1021u) : (c << 1));
             }
-            v[i] = c;
+            v[0][i] = c;
+        }
+        for (unsigned k = 1; k < 4; ++k) {
+            for (unsigned i = 0; i < 256; ++i) {
+                v[k][i] = static_cast<uint16_t>((v[k - 1][i] << 8) ^ v[0][v[k - 1][i] >> 8]);
+            }
         }
     }
 };
@@ -26,8 +34,20 @@ constexpr CrcTable kCrcTable{};
 }  // namespace
 
 uint16_t crc16(const uint8_t* data, std::size_t len, uint16_t crc) {
-    for (std::size_t i = 0; i < len; ++i) {
-        crc = static_cast<uint16_t>((crc << 8) ^ kCrcTable.v[((crc >> 8) ^ data[i]) & 0xFFu]);
+    // Four bytes b0..b3 at a time: with x = (crc << 16) ^ (b0 << 24 | b1 << 16 | b2 << 8 | b3),
+    // the register after them is v[3][x >> 24] ^ v[2][x >> 16 & 0xFF] ^ v[1][x >> 8 & 0xFF] ^
+    // v[0][x & 0xFF] (the CRC is linear in the register and the bytes): the same as four byte
+    // steps, the rest byte by byte.
+    const uint8_t* p = data;
+    const uint8_t* const end4 = data + (len & ~std::size_t(3));
+    for (; p != end4; p += 4) {
+        const uint32_t x = (uint32_t(crc) << 16) ^ ((uint32_t(p[0]) << 24) | (uint32_t(p[1]) << 16) |
+                                                     (uint32_t(p[2]) << 8) | p[3]);
+        crc = static_cast<uint16_t>(kCrcTable.v[3][x >> 24] ^ kCrcTable.v[2][(x >> 16) & 0xFFu] ^
+                                    kCrcTable.v[1][(x >> 8) & 0xFFu] ^ kCrcTable.v[0][x & 0xFFu]);
+    }
+    for (; p != data + len; ++p) {
+        crc = static_cast<uint16_t>((crc << 8) ^ kCrcTable.v[0][((crc >> 8) ^ *p) & 0xFFu]);
     }
     return crc;
 }

@@ -24,16 +24,30 @@ bool collective_range(const double m[4], const double col[4], double cap, double
     return lo <= hi + 1e-12;
 }
 
+// collective_range(m, col, cap) != false, stopping at the first rotor that empties the range:
+// the range only narrows rotor by rotor, so the answer is the same, and the bisection below
+// (half of its steps land on infeasible points) is cheaper.
+bool collective_feasible(const double m[4], const double col[4], double cap) {
+    double lo = 0.0, hi = cap;
+    for (int i = 0; i < 4; ++i) {
+        const double a = -m[i] / col[i], b = (ctl::kRotorThrustMax - m[i]) / col[i];
+        lo = a > lo ? a : lo;
+        hi = b < hi ? b : hi;
+        if (!(lo <= hi + 1e-12)) return false;
+    }
+    return true;
+}
+
 // Largest k in [0, 1] with m0 + k dm feasible (m0 feasible; the feasible set is an interval).
 double largest_feasible(const double m0[4], const double dm[4], const double col[4], double cap) {
-    double m[4], lo_f, hi_f;
+    double m[4];
     for (int i = 0; i < 4; ++i) m[i] = m0[i] + dm[i];
-    if (collective_range(m, col, cap, &lo_f, &hi_f)) return 1.0;
+    if (collective_feasible(m, col, cap)) return 1.0;
     double lo = 0.0, hi = 1.0;
     for (int it = 0; it < 30; ++it) {
         const double mid = 0.5 * (lo + hi);
         for (int i = 0; i < 4; ++i) m[i] = m0[i] + mid * dm[i];
-        (collective_range(m, col, cap, &lo_f, &hi_f) ? lo : hi) = mid;
+        (collective_feasible(m, col, cap) ? lo : hi) = mid;
     }
     return lo;
 }
