@@ -10,6 +10,7 @@ per-sample happens on the GUI thread, so the window keeps up with 500 frames/s.
 from __future__ import annotations
 
 import contextlib
+import gc
 import signal
 import sys
 import threading
@@ -25,6 +26,7 @@ from rfv.errors import RfvError
 from rfv.capture.link import LinkAccount, air_share
 from rfv.capture.stream_table import TelemetryAccumulator
 from rfv.live.curve import FastCurve, PlotLayer
+from rfv.live.decimate import PeakDecimator, bin_size, decimate
 from rfv.live.reference import REFERENCE_COLOUR, REFERENCE_CURVES, ReferenceTrack, on_board_clock
 from rfv.live.ring import SampleRing
 from rfv.protocol import generated
@@ -37,6 +39,8 @@ COLUMNS = ["t_board", "sigma", "alpha", "theta1", "theta2", "wx", "wy", "wz", "s
            "alpha_dot", "yF_dot", "sigma_dot_odom", "ins_fresh", "wheel_contact", "t_host"]
 
 _FLAG_BITS = generated.BITS["TelemetryFlags"]
+_T_HOST = COLUMNS.index("t_host")  # the plotted columns are COLUMNS[1:_T_HOST]
+_ROW = {c: k - 1 for k, c in enumerate(COLUMNS) if 0 < k < _T_HOST}  # column -> row drawn
 
 
 @dataclass(frozen=True)
@@ -90,7 +94,34 @@ def _title_html(spec: PlotSpec) -> str:
 class _Axis(pg.AxisItem):
     """An axis that restores the painter after replaying its picture: the view is told not to
     save and restore the painter around every item (DontSavePainterState, a quarter of the
-    paint time), and the axis picture is the one item that changes the painter's state."""
+    paint time), and the axis picture is the one item that changes the painter's state.
+
+    Its bounding rect is kept until its geometry or style changes: Qt asks for it three times
+    per axis in every frame (to test it against the repainted region and for its pixmap
+    cache), and pyqtgraph's computes it in Python each time."""
+
+    _rect_geometry = None
+    _rect = None
+
+    def boundingRect(self) -> QtCore.QRectF:  # noqa: N802 (Qt name)
+        geometry = self.geometry()
+        if self._rect is None or geometry != self._rect_geometry:
+            self._rect_geometry = geometry
+            self._rect = super().boundingRect()
+        return self._rect
+
+    def setStyle(self, **kwargs) -> None:  # noqa: N802 (pyqtgraph name)
+        self._rect = None  # tick length and label overhang are part of the rect
+        super().setStyle(**kwargs)
+
+    def setGrid(self, grid) -> None:  # noqa: N802 (pyqtgraph name)
+        self._rect = None  # with a grid the rect covers the linked view
+        super().setGrid(grid)
+
+    def linkedViewChanged(self, view=None, newRange=None) -> None:  # noqa: N802
+        if self.grid is not False:
+            self._rect = None
+        super().linkedViewChanged(view, newRange)
 
     def paint(self, p, *args) -> None:
         p.save()
@@ -307,7 +338,10 @@ class LiveWindow(QtWidgets.QMainWindow):
         self.plots: list[pg.PlotItem] = []
         self._manual_y: set[int] = set()  # plots whose y range the user has set
         self.curves: dict[str, FastCurve] = {}
-        self._shown: np.ndarray | None = None  # the block the curves hold (columns x samples)
+        self._decimator = PeakDecimator()  # the curves' points (rfv.live.decimate)
+        self._shown_span: tuple[int, int] | None = None  # absolute sample indices drawn
+        self._frozen: np.ndarray | None = None  # the samples shown while paused
+        self._drawn_key = None  # what the last redraw drew (new samples redraw)
         self._labels: list[pg.TextItem] = []
         self._vlines: list[pg.InfiniteLine] = []
         self._layers: list[PlotLayer] = []
@@ -328,8 +362,11 @@ class LiveWindow(QtWidgets.QMainWindow):
             p.setXRange(-self.window_s, 0.0, padding=0)
             p.enableAutoRange(y=False)
             p.vb.sigRangeChangedManually.connect(lambda *_, k=i: self._manual_y.add(k))
-            # the view box draws nothing itself (no border): no paint call for it per frame
-            p.vb.setFlag(p.vb.GraphicsItemFlag.ItemHasNoContents, True)
+            # the view box, the plot item and its title widget draw nothing themselves (the
+            # title's text is a child item): Qt then neither paints them nor asks their Python
+            # bounding rects in every frame
+            for item in (p.vb, p, p.titleLabel):
+                item.setFlag(item.GraphicsItemFlag.ItemHasNoContents, True)
             curves = []
             layer = PlotLayer(p, curves, grid_alpha=0.25)
             p.addItem(layer, ignoreBounds=True)  # below the crosshair and its label
@@ -367,7 +404,11 @@ class LiveWindow(QtWidgets.QMainWindow):
     # -- controls ------------------------------------------------------------------------
     def set_paused(self, paused: bool) -> None:
         """Freeze (True) or resume (False) the plots; ingest continues either way."""
+        if paused and not self.paused:
+            self._frozen = self._shown  # what the curves show stays what curve_data gives
         self.paused = bool(paused)
+        if not self.paused:
+            self._drawn_key = None  # the next redraw replaces a zoomed view's points
         self.pause_action.setText("Resume" if paused else "Pause")
         if self.pause_action.isChecked() != self.paused:
             self.pause_action.setChecked(self.paused)
@@ -411,33 +452,54 @@ class LiveWindow(QtWidgets.QMainWindow):
         return self._ingest.ended
 
     # -- drawing -------------------------------------------------------------------------
-    def _visible(self) -> np.ndarray:
+    @property
+    def _shown(self) -> np.ndarray | None:
+        """The samples the curves show (columns x samples, a copy): frozen while paused,
+        otherwise read from the ring buffer (the span of the last redraw)."""
+        if self._frozen is not None:
+            return self._frozen
+        if self._shown_span is None:
+            return None
+        first, end = self._shown_span
         with self.ring.lock:
             view = self.ring.latest()
-            if view.shape[1] == 0:
-                return view.copy()
-            t = view[0]
-            start = int(np.searchsorted(t, t[-1] - self.window_s, side="left"))
-            return view[:, start:].copy()
+            base = self.ring.count - view.shape[1]  # absolute index of view[:, 0]
+            return view[:, max(first - base, 0):max(end - base, 0)].copy()
 
     def _redraw(self) -> None:
         """Roll mode: the curves hold board time t_board and are shifted by -t_latest, so
         the x axes stay at [-window, 0] and never need new ticks; y ranges only change when
         the data leaves them or fills less than a third of them. Static axes are what keep
-        a 30 Hz redraw of nine plots cheap."""
+        a 30 Hz redraw of nine plots cheap. A redraw with no new sample, the same window and
+        the same plot width changes nothing and repaints nothing."""
         if self.paused:
             return
-        block = self._visible()
-        if block.shape[1] == 0:
+        self._frozen = None
+        ring = self.ring
+        nbins = max(int(self.plots[0].vb.width()) // 2, 25)  # a min and a max per 2 pixels
+        n_ref = len(self.reference)
+        key = (ring.count, self.window_s, nbins, n_ref)
+        if key == self._drawn_key:
             return
-        idx = self.ring.index
-        self._shown = block
-        self._x_offset = float(block[0][-1])
-        lo, hi = self._draw(block)  # each row's min and max (the decimation keeps both)
-        ref = self._draw_reference(block)
+        with ring.lock:  # the decimation reads the ring in place (and copies what it keeps)
+            view = ring.latest()
+            m = view.shape[1]
+            if m == 0:
+                return
+            t = view[0]
+            start = int(np.searchsorted(t, t[-1] - self.window_s, side="left"))
+            first = ring.count - m + start  # absolute index of the first visible sample
+            x, y = self._decimator.update(t[start:], view[1:_T_HOST, start:], first, nbins)
+            if x.base is not None and np.shares_memory(x, view):  # drawn as they are
+                x, y = x.copy(), y.copy()
+            self._shown_span = (first, ring.count)
+            self._x_offset = float(t[-1])
+        self._drawn_key = key
+        lo, hi = self._show(x, y)
+        ref = self._draw_reference(self._shown) if n_ref else {}
         for k, (p, spec) in enumerate(zip(self.plots, PLOTS)):
             if spec.unit and k not in self._manual_y and not p.vb.autoRangeEnabled()[1]:
-                rows = [idx[c] for c, _, _ in spec.curves]
+                rows = [_ROW[c] for c, _, _ in spec.curves]
                 y0, y1 = float(lo[rows].min()), float(hi[rows].max())
                 if k in ref:
                     y0, y1 = min(y0, ref[k][0]), max(y1, ref[k][1])
@@ -445,57 +507,33 @@ class LiveWindow(QtWidgets.QMainWindow):
         if self._cursor_x is not None:
             self._update_readout(self._cursor_x)
 
-    def _draw(self, block: np.ndarray, x_range: tuple[float, float] | None = None
-              ) -> tuple[np.ndarray, np.ndarray]:
-        """Give the curves `block` (x relative to the latest sample), reduced to the min and
-        max of each two horizontal pixels (the one nearer the bin's first sample first), at
-        the times of the bin's first and last sample (peak decimation, one point per pixel,
-        all curves in one numpy pass: spikes stay visible, slopes stay slopes). Returns the
-        minimum and maximum of each row of what was drawn."""
-        x = block[0] - self._x_offset
-        if x_range is not None:  # paused and zoomed: the samples in view, at full resolution
-            i0 = max(int(np.searchsorted(x, x_range[0])) - 1, 0)
-            i1 = int(np.searchsorted(x, x_range[1])) + 1
-            block, x = block[:, i0:i1], x[i0:i1]
-        nbins = max(int(self.plots[0].vb.width()) // 2, 25)  # a min and a max per 2 pixels
-        n = x.size
-        ds = -(-n // nbins)  # samples per bin: at most `nbins` bins (one point per pixel)
-        if ds >= 2:
-            r = n % ds  # the oldest r samples are drawn as they are, the rest in bins
-            bins = block[:, r:].reshape(block.shape[0], -1, ds)
-            # bins' samples as the outer axis: numpy's min/max over an outer axis run as whole
-            # rows (5x faster than over the 20-sample inner axis, even with this copy)
-            by_sample = np.ascontiguousarray(bins.transpose(2, 0, 1))
-            lo, hi = by_sample.min(axis=0), by_sample.max(axis=0)
-            # the extreme nearer the bin's first sample first: rising bins draw min then max
-            first = by_sample[0]
-            lo_first = np.abs(first - lo) <= np.abs(first - hi)
-            y = np.empty((block.shape[0], r + 2 * bins.shape[1]))
-            y[:, :r] = block[:, :r]
-            y[:, r::2] = np.where(lo_first, lo, hi)
-            y[:, r + 1::2] = np.where(lo_first, hi, lo)
-            xb = np.empty(2 * bins.shape[1])  # at the bin's first and last sample time
-            xb[0::2] = x[r::ds]
-            xb[1::2] = x[r + ds - 1::ds]
-            x = np.concatenate((x[:r], xb))
+    def _show(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Give the curves the drawn points x (t_board [s]) and y (the plotted columns,
+        COLUMNS[1:-1], x points), x shifted by -t_latest; returns each row's min and max."""
+        x = x - self._x_offset
+        if x.size:
+            lo, hi = y.min(axis=1), y.max(axis=1)
         else:
-            y = block
-            lo, hi = y.min(axis=1, initial=np.inf), y.max(axis=1, initial=-np.inf)
-        if ds >= 2:
-            lo, hi = lo.min(axis=1, initial=np.inf), hi.max(axis=1, initial=-np.inf)
-            if r:
-                lo = np.minimum(lo, block[:, :r].min(axis=1))
-                hi = np.maximum(hi, block[:, :r].max(axis=1))
-        idx = self.ring.index
+            lo, hi = np.full(y.shape[0], np.inf), np.full(y.shape[0], -np.inf)
         for column, curve in self.curves.items():
-            if column not in idx:  # a reference curve (_draw_reference)
+            k = _ROW.get(column)
+            if k is None:  # a reference curve (_draw_reference)
                 continue
-            k = idx[column]
             off = FLAG_OFFSET.get(column, 0.0)
             curve.setData(x, y[k] + off if off else y[k])
         for layer in self._layers:
             layer.refresh()
         return lo, hi
+
+    def _draw_zoomed(self, block: np.ndarray, x_range: tuple[float, float]) -> None:
+        """Paused and zoomed: the samples of `block` in view, at full resolution (peak
+        decimation for this span alone)."""
+        x = block[0] - self._x_offset
+        i0 = max(int(np.searchsorted(x, x_range[0])) - 1, 0)
+        i1 = int(np.searchsorted(x, x_range[1])) + 1
+        t, y = block[0, i0:i1], block[1:_T_HOST, i0:i1]
+        nbins = max(int(self.plots[0].vb.width()) // 2, 25)
+        self._show(*decimate(t, y, i0, bin_size(t.size, nbins)))
 
     def _plot_of(self, column: str) -> int:
         return next(k for k, spec in enumerate(PLOTS) if any(c == column for c, _, _ in spec.curves))
@@ -533,9 +571,9 @@ class LiveWindow(QtWidgets.QMainWindow):
         return out
 
     def _zoomed_while_paused(self, *_):
-        if self.paused and self._shown is not None:
+        if self.paused and self._frozen is not None and self._frozen.shape[1]:
             x0, x1 = self.plots[0].vb.viewRange()[0]
-            self._draw(self._shown, (x0, x1))
+            self._draw_zoomed(self._frozen, (x0, x1))
 
     @staticmethod
     def _fit_y(p: pg.PlotItem, lo: float, hi: float) -> None:
@@ -704,6 +742,22 @@ def open_live_window(source, **kwargs) -> LiveWindow:
     return window
 
 
+def freeze_startup_heap() -> None:
+    """Collect once, then exempt every object alive now (the imported modules, Qt's
+    wrappers, the window) from the cyclic garbage collector: each redraw allocates short-lived
+    objects, and the collections they trigger would otherwise traverse that whole heap again
+    and again (a few per cent of a core at 30 Hz). For a process that runs one window (the
+    commands); objects made later are collected as usual. Only the first call freezes."""
+    global _heap_frozen
+    if not _heap_frozen:
+        _heap_frozen = True
+        gc.collect()
+        gc.freeze()
+
+
+_heap_frozen = False
+
+
 @contextlib.contextmanager
 def _close_on_signals(window: LiveWindow):
     """Ctrl-C (SIGINT) closes the window like its close button (the capture is finished, the
@@ -729,6 +783,7 @@ def run_live(source, *, duration: float | None = None, screenshot: str | None = 
     (RfvError: e.g. the recording disk is full)."""
     app = _app()
     window = open_live_window(source, **kwargs)
+    freeze_startup_heap()
     if duration is not None:
         QtCore.QTimer.singleShot(int(duration * 1000), window.close)
     if screenshot:
