@@ -1,10 +1,11 @@
 """CPU use of `rfv live` ingesting 500 frames/s while redrawing at 30 Hz.
 
 Run: python3 -m pytest benchmarks/bench_live.py -m slow -s
-Target: at most 15 % of one core. The same `rfv live` process (offscreen Qt, its
-default window size rfv.live.window.DEFAULT_SIZE = 1280 x 800 px, 10 s rolling window: 5000
-points per curve once full) is measured idle (no bytes, the 30 Hz timer
-running) and then while a pty delivers 500 telemetry frames/s in 20 ms bursts; CPU = process
+Target: at most 15 % of one core; 10 % on a quiet machine, so a slower one stays under 15 %.
+The same `rfv live` process (offscreen Qt, its default window size
+rfv.live.window.DEFAULT_SIZE = 1280 x 800 px, 10 s rolling window: 5000 samples per curve once
+full, drawn as about one point per pixel) is measured idle (no bytes, the 30 Hz timer running)
+and then while a pty delivers 500 telemetry frames/s in 20 ms bursts; CPU = process
 user+system time / wall time, from /proc/PID/stat, after the window has filled.
 """
 
@@ -102,28 +103,51 @@ class _NullRecorder:
         pass
 
 
+def _full_redraws(w) -> None:
+    """Make every redraw of `w` reduce the whole visible window again (no bins kept from the
+    last redraw, and a redraw even without new samples): the drawing cost before the
+    incremental decimation, for the ratio."""
+    redraw = w._redraw
+
+    def full():
+        ds = w._decimator.ds
+        w._decimator.reset()
+        w._decimator.ds = ds
+        w._drawn_key = None
+        redraw()
+    w._redraw = full
+
+
 @pytest.mark.slow
 def test_live_cpu_split_ingest_and_redraw():
     """The same window in this process (offscreen), reading a pty at 500 frames/s: with the
     redraw timer stopped (ingest only: read, decode, table, ring buffer), once frame by frame
     (rfv.protocol.stream, as while recording) and once block by block (rfv.protocol.block,
-    the window's path), then block ingest redrawing at 30 Hz; process CPU time over wall time,
-    measured over 8 s after the 10 s window has filled."""
+    the window's path), then block ingest redrawing at 30 Hz, incrementally (the window's
+    path) and reducing the whole window every redraw; process CPU time over wall time,
+    measured over 8 s after the 10 s window has filled. The heap is frozen as `rfv live`
+    freezes it (rfv.live.window.freeze_startup_heap)."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from pyqtgraph.Qt import QtCore, QtWidgets
 
     from rfv.live import open_live_window
+    from rfv.live.window import freeze_startup_heap
     from rfv.transport import ReconnectingPort
 
     results = {}
-    for mode in ("ingest only, frame by frame", "ingest only, blocks", "blocks + 30 Hz redraw"):
+    modes = ("ingest only, frame by frame", "ingest only, blocks", "blocks + 30 Hz redraw",
+             "blocks + 30 Hz full redraw")
+    for mode in modes:
         pty = Pty()
         port = ReconnectingPort(pty.name)
         w = open_live_window(port, window_s=10.0,
                              recorder=_NullRecorder() if "frame by frame" in mode else None)
+        freeze_startup_heap()
         app = QtWidgets.QApplication.instance()
         if "redraw" not in mode:
             w._timer.stop()
+        if "full redraw" in mode:
+            _full_redraws(w)
         pty.release_slave()
         sender = _PrebuiltSender(pty.master)
         sender.start()
@@ -147,5 +171,9 @@ def test_live_cpu_split_ingest_and_redraw():
         assert frames >= sender.sent - 100, (frames, sender.sent)  # the window kept up
         results[mode] = mark["cpu"]
     a, b = results["ingest only, frame by frame"], results["ingest only, blocks"]
+    redraw = results["blocks + 30 Hz redraw"] - b
+    full = results["blocks + 30 Hz full redraw"] - b
     print("\nin-process split: " + ", ".join(f"{k} {100 * v:.1f} % of one core" for k, v in results.items())
-          + f"; block ingest / frame-by-frame ingest = {b / a:.2f}; load average {os.getloadavg()[0]:.2f}")
+          + f"; block ingest / frame-by-frame ingest = {b / a:.2f}; redraw alone {100 * redraw:.1f} %"
+          f" (full redraws {100 * full:.1f} %, ratio {redraw / max(full, 1e-3):.2f});"
+          f" load average {os.getloadavg()[0]:.2f}")

@@ -87,8 +87,7 @@ class PlotLayer(pg.GraphicsObject):
         self._grid_pen = QtGui.QPen(colour)
         self._grid_pen.setCosmetic(True)
         self._grid_pen.setWidth(1)
-        self._grid_key = None
-        self._grid: list[QtCore.QLineF] = []
+        self._grid: list[QtCore.QLineF] | None = None
         self._rect = QtCore.QRectF()
 
     def refresh(self) -> None:
@@ -98,6 +97,10 @@ class PlotLayer(pg.GraphicsObject):
     def viewRangeChanged(self) -> None:  # noqa: N802 (pyqtgraph hook: zoom, pan, resize)
         self.prepareGeometryChange()
         self._rect = QtCore.QRectF()
+        self._grid = None
+
+    def viewTransformChanged(self) -> None:  # noqa: N802 (pyqtgraph hook: the view resized)
+        self._grid = None  # the tick spacing depends on the plot's size in pixels
 
     def boundingRect(self) -> QtCore.QRectF:  # noqa: N802
         if self._rect.isNull():
@@ -114,11 +117,11 @@ class PlotLayer(pg.GraphicsObject):
         return list(axis.tickValues(lo, hi, length_px)[0][1])
 
     def _grid_lines(self) -> list[QtCore.QLineF]:
-        vb = self.plot.vb
-        (x0, x1), (y0, y1) = vb.viewRange()
-        key = (x0, x1, y0, y1, vb.width(), vb.height())
-        if key != self._grid_key:
-            self._grid_key = key
+        """The grid lines (view coordinates), computed again only after the view's range or
+        size changed (viewRangeChanged, viewTransformChanged)."""
+        if self._grid is None:
+            vb = self.plot.vb
+            (x0, x1), (y0, y1) = vb.viewRange()
             lines = [QtCore.QLineF(x, y0, x, y1)
                      for x in self._axis_values("bottom", x0, x1, vb.width()) if x0 <= x <= x1]
             lines += [QtCore.QLineF(x0, y, x1, y)

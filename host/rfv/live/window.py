@@ -340,6 +340,7 @@ class LiveWindow(QtWidgets.QMainWindow):
         self.curves: dict[str, FastCurve] = {}
         self._decimator = PeakDecimator()  # the curves' points (rfv.live.decimate)
         self._shown_span: tuple[int, int] | None = None  # absolute sample indices drawn
+        self._shown_copy: np.ndarray | None = None  # those samples, once asked for
         self._frozen: np.ndarray | None = None  # the samples shown while paused
         self._drawn_key = None  # what the last redraw drew (new samples redraw)
         self._labels: list[pg.TextItem] = []
@@ -460,11 +461,13 @@ class LiveWindow(QtWidgets.QMainWindow):
             return self._frozen
         if self._shown_span is None:
             return None
-        first, end = self._shown_span
-        with self.ring.lock:
-            view = self.ring.latest()
-            base = self.ring.count - view.shape[1]  # absolute index of view[:, 0]
-            return view[:, max(first - base, 0):max(end - base, 0)].copy()
+        if self._shown_copy is None:  # copied once per redraw, when asked (cursor, tests)
+            first, end = self._shown_span
+            with self.ring.lock:
+                view = self.ring.latest()
+                base = self.ring.count - view.shape[1]  # absolute index of view[:, 0]
+                self._shown_copy = view[:, max(first - base, 0):max(end - base, 0)].copy()
+        return self._shown_copy
 
     def _redraw(self) -> None:
         """Roll mode: the curves hold board time t_board and are shifted by -t_latest, so
@@ -490,9 +493,10 @@ class LiveWindow(QtWidgets.QMainWindow):
             start = int(np.searchsorted(t, t[-1] - self.window_s, side="left"))
             first = ring.count - m + start  # absolute index of the first visible sample
             x, y = self._decimator.update(t[start:], view[1:_T_HOST, start:], first, nbins)
-            if x.base is not None and np.shares_memory(x, view):  # drawn as they are
+            if np.may_share_memory(x, view):  # few samples, drawn as they are: not views
                 x, y = x.copy(), y.copy()
             self._shown_span = (first, ring.count)
+            self._shown_copy = None
             self._x_offset = float(t[-1])
         self._drawn_key = key
         lo, hi = self._show(x, y)
