@@ -1,8 +1,14 @@
 """Start-up cost of the everyday commands on a small input, against `python3 -c pass` measured
 in the same run (interleaved, median of N): decode of a 9.6 kB vector, stats and export of a
-2.9 kB capture, record of 0.01 s from a loopback URL, replay --to-port of that capture; decode
-also through the installed `rfv` console script when there is one next to the interpreter.
-Goal: each within 0.15 s of the baseline. Prints; asserts nothing about time.
+2.9 kB capture, record of 0.01 s from a loopback URL (nothing arrives: a recording imports
+numpy with its first telemetry, for the table rows of its JSON channels, about the reference
+figure below once), replay --to-port of that capture,
+`rfv --version` and `rfv --help`; decode also through the installed `rfv` console script when
+there is one next to the interpreter. Importing numpy (with one OpenBLAS thread, as those
+commands run it) is printed as a reference: the commands that make arrays (decode, stats,
+export) cannot start faster than it.
+Goal: each within 0.15 s of the baseline (and within 0.08 s on a quiet machine, so that a
+slower or loaded one stays within 0.15 s). Prints; asserts nothing about time.
 
 The commands run with a bytecode cache, as an installed package does (pip compiles the
 package at install; a source checkout writes __pycache__ on first use): the cache goes to a
@@ -28,6 +34,7 @@ from hostsupport import REPO, RFV_MAIN, rfv_env
 
 RUNS = 7
 GOAL_S = 0.15
+QUIET_GOAL_S = 0.08
 
 
 def _time(cmd, env, cwd) -> tuple[float, float]:
@@ -52,6 +59,7 @@ def test_bench_startup(tmp_path):
             w.write_raw(time.time_ns(), data[k:k + 320])
     env = rfv_env()
     env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env.pop("OPENBLAS_NUM_THREADS", None)  # the commands' own choice is measured
     env["PYTHONPYCACHEPREFIX"] = str(tmp_path / "pycache")
     vector = str(REPO / "protocol" / "vectors" / "angle_wrap.bin")
     commands = {
@@ -64,6 +72,10 @@ def test_bench_startup(tmp_path):
                           str(tmp_path / "r.mcap"), "--duration", "0.01", "--quiet"],
         "replay --to-port": [sys.executable, "-c", RFV_MAIN, "replay", str(cap), "--to-port", "loop://",
                              "--speed", "0"],
+        "rfv --version": [sys.executable, "-c", RFV_MAIN, "--version"],
+        "rfv --help": [sys.executable, "-c", RFV_MAIN, "--help"],
+        "(import numpy)": [sys.executable, "-c", "import os; os.environ['OPENBLAS_NUM_THREADS'] = '1'; "
+                           "import numpy"],
     }
     script = Path(sys.executable).parent / "rfv"  # the console script pip writes
     if script.is_file():
@@ -87,5 +99,9 @@ def test_bench_startup(tmp_path):
     for name in list(commands)[1:]:
         med = statistics.median(times[name])
         mc = statistics.median(cpu[name])
-        print(f"{name:20s} {med:.3f} s  baseline + {med - base:.3f} s  (cpu + {mc - base_cpu:.3f} s)  "
-              f"({'within' if med - base <= GOAL_S else 'over'} the {GOAL_S} s goal)")
+        over = med - base
+        verdict = ("reference" if name.startswith("(") else
+                   f"within {QUIET_GOAL_S} s" if over <= QUIET_GOAL_S else
+                   f"within {GOAL_S} s" if over <= GOAL_S else f"over {GOAL_S} s")
+        print(f"{name:20s} {med:.3f} s  baseline + {over:.3f} s  (cpu + {mc - base_cpu:.3f} s)  "
+              f"{over / base + 1:4.2f} x  {verdict}")

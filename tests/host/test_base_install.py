@@ -113,6 +113,6 @@ def test_window_commands_say_which_extra_is_missing(capture):
     for args in (["replay", str(out)], ["live", "--port", "loop://"], ["demo"]):
         r = base_only(*args)
         assert r.returncode == 2, (args, r.stderr)
-        lines = [ln for ln in r.stderr.splitlines() if not ln.startswith(("loaded: ", "modules: "))]
+        lines = [ln for ln in r.stderr.splitlines() if not ln.startswith(("loaded: ", "modules: ", "threads: "))]
         assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
         assert "pip install" in lines[0] and "[live]" in lines[0], lines[0]

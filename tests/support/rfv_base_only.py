@@ -3,10 +3,11 @@ optional dependency group fails, as it would if it were not installed.
 
     python3 tests/support/rfv_base_only.py COMMAND ARGS...
 
-At exit, prints two lines to stderr: ``loaded: NAME,NAME`` listing the optional packages
-that ended up in sys.modules (empty when none), and ``modules: NAME,...`` with every module
-imported, so a test can also check a run without blocking (``RFV_BLOCK=0``): what a command
-imports, not only what it survives.
+At exit, prints to stderr: ``loaded: NAME,NAME`` listing the optional packages that ended
+up in sys.modules (empty when none), ``modules: NAME,...`` with every module imported, so a
+test can also check a run without blocking (``RFV_BLOCK=0``): what a command imports, not
+only what it survives; and (Linux) ``threads: N``, the threads of the process at exit (native
+ones included, e.g. OpenBLAS's pool).
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ def _report() -> None:
     loaded = sorted({m.split(".")[0] for m in sys.modules} & set(OPTIONAL))
     print("loaded: " + ",".join(loaded), file=sys.stderr, flush=True)
     print("modules: " + ",".join(sorted(sys.modules)), file=sys.stderr, flush=True)
+    if os.path.isdir("/proc/self/task"):
+        print(f"threads: {len(os.listdir('/proc/self/task'))}", file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ and host time) and how many samples.
 
 from __future__ import annotations
 
+import functools
 import io
 import mmap
 import os
@@ -32,7 +33,6 @@ import struct
 import zlib
 from dataclasses import dataclass, field
 
-import numpy as np
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, ChunkIndex, Header, Metadata, Schema
@@ -63,16 +63,40 @@ class _Bad(Exception):
 class RawStream:
     """The received bytes: `data` is every /rfv/raw message concatenated in order;
     message i starts at data offset `starts[i]` and was received at host time `t_ns[i]`.
-    `holes`: data offsets where damaged capture records were cut out (bytes missing there)."""
+    `holes`: data offsets where damaged capture records were cut out (bytes missing there).
+
+    The reader collects these as lists (`t_ns_list`, `starts_list`, `holes_list`); the numpy
+    arrays `t_ns`, `starts` and `holes` are made from them on first use, so a command that only
+    walks the messages (rfv replay --to-port) does not import numpy."""
 
     data: bytes
-    t_ns: np.ndarray
-    starts: np.ndarray
-    holes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    t_ns_list: list
+    starts_list: list
+    holes_list: list = field(default_factory=list)
+
+    @functools.cached_property
+    def t_ns(self) -> np.ndarray:
+        import numpy as np
+
+        return np.asarray(self.t_ns_list, dtype=np.int64)
+
+    @functools.cached_property
+    def starts(self) -> np.ndarray:
+        import numpy as np
+
+        return np.asarray(self.starts_list, dtype=np.int64)
+
+    @functools.cached_property
+    def holes(self) -> np.ndarray:
+        import numpy as np
+
+        return np.asarray(self.holes_list, dtype=np.int64)
 
     def host_time_ns(self, offsets: np.ndarray) -> np.ndarray:
         """Host receive time (ns) of the bytes at the given data offsets."""
-        if len(self.starts) == 0:
+        import numpy as np
+
+        if len(self.starts_list) == 0:
             return np.zeros(len(offsets), dtype=np.int64)
         idx = np.searchsorted(self.starts, np.asarray(offsets), side="right") - 1
         return self.t_ns[np.clip(idx, 0, len(self.t_ns) - 1)]
@@ -142,13 +166,13 @@ class Capture:
 
     @property
     def duration_s(self) -> float:
-        if self.raw is None or len(self.raw.t_ns) < 2:
+        if self.raw is None or len(self.raw.t_ns_list) < 2:
             return 0.0
-        return float(self.raw.t_ns[-1] - self.raw.t_ns[0]) / 1e9
+        return float(self.raw.t_ns_list[-1] - self.raw.t_ns_list[0]) / 1e9
 
     def damage_report(self) -> list[str]:
         """One line per damaged stretch (empty for an undamaged file)."""
-        t0 = int(self.raw.t_ns[0]) if self.raw is not None and len(self.raw.t_ns) else 0
+        t0 = int(self.raw.t_ns_list[0]) if self.raw is not None and self.raw.t_ns_list else 0
         return [d.describe(t0) for d in self.damages]
 
     def notice(self) -> str | None:
@@ -566,13 +590,12 @@ class _Scan:
     def finish(self) -> None:
         cap = self.cap
         parts = self.raw_parts
-        cap.raw = RawStream(
-            data=b"".join(parts),
-            t_ns=np.asarray(self.raw_t, dtype=np.int64),
-            starts=np.cumsum([0] + [len(p) for p in parts[:-1]], dtype=np.int64)
-            if parts else np.zeros(0, dtype=np.int64),
-            holes=np.asarray(sorted(self.holes), dtype=np.int64),
-        )
+        starts, pos = [], 0
+        for p in parts:
+            starts.append(pos)
+            pos += len(p)
+        cap.raw = RawStream(data=b"".join(parts), t_ns_list=self.raw_t,
+                            starts_list=starts, holes_list=sorted(self.holes))
         cap.messages = {self.by_id[i]: v for i, v in self.kept.items()}
         cap.counts = {self.by_id[i]: n for i, n in self.counts.items() if i in self.by_id}
         cap.link_events = [LinkEvent.from_json(d) for _, _, d in cap.messages.get(topics.LINK, [])]

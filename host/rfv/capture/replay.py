@@ -30,8 +30,10 @@ class ReplaySource:
         self.i = 0
         self.receive_ns = 0
         self._start: float | None = None
-        self.n = len(raw.t_ns)
-        self._ends = list(raw.starts[1:]) + [len(raw.data)]
+        self._t = raw.t_ns_list  # plain lists: a replay needs no numpy
+        self._starts = raw.starts_list
+        self.n = len(self._t)
+        self._ends = self._starts[1:] + [len(raw.data)]
 
     @property
     def at_end(self) -> bool:
@@ -44,7 +46,7 @@ class ReplaySource:
         now = time.monotonic()
         if self._start is None:
             self._start = now
-        offset = (int(self.raw.t_ns[self.i]) - int(self.raw.t_ns[0])) / 1e9 / self.speed
+        offset = (self._t[self.i] - self._t[0]) / 1e9 / self.speed
         return self._start + offset - now
 
     def take_sent(self) -> list[tuple[int, bytes]]:
@@ -68,8 +70,8 @@ class ReplaySource:
                 return b""
         i = self.i
         self.i += 1
-        self.receive_ns = int(self.raw.t_ns[i])
-        return self.raw.data[int(self.raw.starts[i]):int(self._ends[i])]
+        self.receive_ns = self._t[i]
+        return self.raw.data[self._starts[i]:self._ends[i]]
 
 
 def replay_to_port(raw: RawStream, port, speed: float = 1.0) -> tuple[int, float]:

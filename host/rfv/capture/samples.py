@@ -31,7 +31,7 @@ def json_schemas() -> dict[str, dict]:
     t_board unwrapped, seq unwrapped, one 0/1 column per flag bit); the other messages are
     their decoded fields plus seq.
     """
-    from rfv.protocol.table import TELEMETRY_COLUMNS, TELEMETRY_DTYPE, UNITS
+    from rfv.protocol.columns import TELEMETRY_COLUMNS, UNITS, column_kind
 
     out = {}
     for name, spec in message_specs().items():
@@ -39,7 +39,7 @@ def json_schemas() -> dict[str, dict]:
         if name == "Telemetry":
             docs = {f[0]: f[2] for f in spec["fields"]}
             for col in TELEMETRY_COLUMNS:
-                kind = TELEMETRY_DTYPE[col].kind
+                kind = column_kind(col)
                 doc = docs.get(col, f"flag bit {col} of flags (0/1)" if col in spec["bits"]
                                else "sequence number, unwrapped" if col == "seq" else col)
                 unit = UNITS.get(col, "")
@@ -74,27 +74,45 @@ class SampleEncoder:
     """
 
     def __init__(self) -> None:
-        from rfv.capture.stream_table import TelemetryAccumulator
-
         self._anchor: tuple[int, float] | None = None
-        self._acc = TelemetryAccumulator()
+        self._acc = None  # the TelemetryAccumulator (numpy), made for the first telemetry
 
     def link_event(self, event: LinkEvent) -> None:
         if event.kind in ("opened", "reopened"):
             self._anchor = None
 
+    @staticmethod
+    def carries_telemetry(frames) -> bool:
+        """True if `frames` hold a Telemetry frame or a batch of samples."""
+        return any(fr.name == "Telemetry" or fr.batch is not None for fr in frames)
+
+    @property
+    def prepared(self) -> bool:
+        """True once the telemetry accumulator exists (prepare)."""
+        return self._acc is not None
+
+    def prepare(self) -> None:
+        """Make the telemetry accumulator (the first time: imports the table code and numpy,
+        about 0.07 s). CaptureWriter calls it with SIGINT and SIGTERM held: an import cut
+        short by KeyboardInterrupt would leave numpy half made for the rest of the process."""
+        if self._acc is None:
+            from rfv.capture.stream_table import TelemetryAccumulator
+
+            self._acc = TelemetryAccumulator()
+
     def telemetry_rows(self, frames, t_host_s: float | None = None):
         """Table rows of the telemetry rows in `frames` (Telemetry frames, batch samples;
         continuous across calls); t_host_s: their host receive time [s]."""
+        self.prepare()
         return self._acc.feed(frames, t_host_s)
 
     def encode(self, frames, t_ns: int, table=None) -> list[tuple[str, bytes, int]]:
         """[(message name, JSON bytes, publish_ns)] for `frames` completed at host time
         `t_ns`; `table`: their telemetry rows if already computed (telemetry_rows)."""
-        if table is None:
+        if table is None and self.carries_telemetry(frames):
             table = self.telemetry_rows(frames, t_ns * 1e-9)
         out = []
-        names = table.dtype.names
+        names = table.dtype.names if table is not None else ()
         k = 0
         for fr in frames:
             if fr.name == "Telemetry" or fr.batch is not None:

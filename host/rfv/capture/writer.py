@@ -162,7 +162,9 @@ class CaptureWriter:
         meta.update(self._samples.protocol_metadata())
         meta.update({k: str(v) for k, v in metadata.items()})
         w.add_metadata(topics.METADATA_NAME, meta)
-        self._flush_now()
+        # written, not fsync'ed: there is nothing recorded yet to keep; the first flush with
+        # data (or a link event) pushes the header to the disk with it
+        self._flush_now(sync=False)
 
     # -- writing -----------------------------------------------------------------------
     def _guard(self, fn, *args, hold=signals_blocked):
@@ -218,6 +220,8 @@ class CaptureWriter:
         (SampleEncoder.telemetry_rows / rfv.capture.stream_table.TelemetryAccumulator)."""
         if not frames:
             return
+        if not self._encoder.prepared and self._encoder.carries_telemetry(frames):
+            self._guard(self._encoder.prepare)  # the first telemetry: its imports, signals held
         for name, data, publish_ns in self._encoder.encode(frames, t_ns, table):
             topic = topics.topic_for(name)
             if topic in self._channels:  # host-to-board frames stay in /rfv/raw only
@@ -242,13 +246,15 @@ class CaptureWriter:
         return self._encoder.telemetry_rows(frames, t_host_s)
 
     def write_event(self, event: LinkEvent) -> None:
-        """A link event; flushed at once so a gap is on disk even if the host dies next.
-        Ignored after close() or a failed write (nothing more can be recorded)."""
+        """A link event; flushed at once so a gap is on disk even if the host dies next (the
+        "closed" event that ends a recording is flushed to the OS but not fsync'ed: close(),
+        which follows it, fsyncs it with the summary). Ignored after close() or a failed write
+        (nothing more can be recorded)."""
         if self._closed:
             return
         self._encoder.link_event(event)
         self._guard(self._add, topics.LINK, event.t_ns, event.to_json())
-        self.flush()
+        self._guard(self._flush_now, event.kind != "closed", hold=signals_held)
 
     def maybe_flush(self) -> None:
         if time.monotonic() - self._last_flush >= self.flush_interval:
@@ -258,9 +264,9 @@ class CaptureWriter:
         """Close the chunk in progress and push it to the disk (fsync)."""
         self._guard(self._flush_now, hold=signals_held)
 
-    def _flush_now(self) -> None:
+    def _flush_now(self, sync: bool = True) -> None:
         self._mcap.flush()
-        if self._fsync:
+        if self._fsync and sync:
             try:
                 os.fsync(self._file.fileno())
             except (AttributeError, ValueError, OSError) as exc:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import pkgutil
+import os
 import signal
 import sys
 
@@ -19,8 +19,15 @@ from rfv.errors import RfvError
 
 
 def command_names() -> list[str]:
-    """The subcommand modules of this package, sorted."""
-    return sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))
+    """The subcommand modules of this package (its .py files, the _private ones left out),
+    sorted. A directory listing: pkgutil.iter_modules would import inspect (about 6 ms)."""
+    names = set()
+    for folder in __path__:
+        for entry in os.listdir(folder):
+            stem, ext = os.path.splitext(entry)
+            if ext == ".py" and stem.isidentifier() and not stem.startswith("_"):
+                names.add(stem)
+    return sorted(names)
 
 
 def _named_command(argv: list[str] | None, names: list[str]) -> str | None:
@@ -32,7 +39,30 @@ def _named_command(argv: list[str] | None, names: list[str]) -> str | None:
     return None
 
 
-def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+class _Named(Exception):
+    """Ends a command's register() once it has named its parser (see _SummaryParsers)."""
+
+
+class _SummaryParsers:
+    """What register() receives when no command is named (`rfv --help`, `rfv`, a mistyped
+    command): add_parser adds the command with its one-line help to the real subparsers and
+    ends register() there, so the options, with what they import (scenario names, fit
+    defaults, radio profiles), are not built: the top-level help lists only names and help
+    lines. A command's register() therefore calls add_parser before importing anything."""
+
+    def __init__(self, sub) -> None:
+        self._sub = sub
+
+    def add_parser(self, name: str, **kwargs):
+        keep = {k: kwargs[k] for k in ("help", "aliases") if k in kwargs}
+        self._sub.add_parser(name, **keep)
+        raise _Named
+
+
+def build_parser(argv: list[str] | None = None, summary: bool = False) -> argparse.ArgumentParser:
+    """The `rfv` parser: with every command (argv names none) or only the one argv names.
+    `summary`: when argv names no command, the commands are added by name and help line only
+    (the top-level help prints the same; main() uses this)."""
     parser = argparse.ArgumentParser(
         prog="rfv",
         description="Telemetry, capture, model and simulated board for the rolling-flying vehicle.",
@@ -44,7 +74,14 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     for name in names if wanted is None else [wanted]:
         module = importlib.import_module(f"{__name__}.{name}")
         register = getattr(module, "register", None)
-        if register is not None:
+        if register is None:
+            continue
+        if summary and wanted is None:
+            try:
+                register(_SummaryParsers(sub))
+            except _Named:
+                pass
+        else:
             register(sub)
     return parser
 
@@ -88,15 +125,29 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+def _one_blas_thread(func) -> None:
+    """For a command whose module sets ``BLAS_THREADS = 1`` (it does no linear algebra):
+    numpy's OpenBLAS starts a thread per core when numpy is imported, which costs start-up
+    CPU time (and wall time on a loaded machine) for nothing; OPENBLAS_NUM_THREADS=1, unless
+    the user has set it or numpy is already imported (then it has no effect)."""
+    module = sys.modules.get(getattr(func, "__module__", "") or "")
+    if getattr(module, "BLAS_THREADS", None) == 1 and "numpy" not in sys.modules:
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def main(argv: list[str] | None = None) -> int:
     from rfv import children
 
     children.from_env()  # started by another rfv command: die with it
-    parser = build_parser(argv)
+    if (sys.argv[1:] if argv is None else list(argv)) == ["--version"]:
+        print(f"rfv {__version__}")  # what argparse's version action prints, no command imported
+        return 0
+    parser = build_parser(argv, summary=True)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    _one_blas_thread(args.func)
     old_term = None
     _terminated[0] = False
     try:

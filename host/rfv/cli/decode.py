@@ -13,6 +13,9 @@ from pathlib import Path
 from rfv.cli._paths import add_overwrite, atomic_output, output_file
 from rfv.errors import RfvError
 
+#: no linear algebra here: one OpenBLAS thread (rfv.cli._one_blas_thread)
+BLAS_THREADS = 1
+
 MODES = ("auto", "plain", "api", "api_escaped", "api_unescaped")
 
 

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from rfv.cli._paths import add_overwrite
 
+#: no linear algebra here: one OpenBLAS thread (rfv.cli._one_blas_thread)
+BLAS_THREADS = 1
+
 HELP = "write the decoded telemetry table of a capture (.csv, .npz or .mat)"
 
 

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
     s.add_argument("--elf", type=Path, help="ELF to measure (default: build/arm/rfv_nucleo_f767zi.elf, built if missing)")
     f = sub.add_parser("flash", help="flash the ARM build to a connected NUCLEO-F767ZI")
     f.add_argument("--tool", choices=["st-flash", "openocd", "pio"], help="flashing tool (default: first available)")
-    from rfv.cli.emulate import add_cli as add_emulate
+    from rfv.cli._emulate import add_cli as add_emulate
     add_emulate(sub)
     p.set_defaults(func=run)
 

@@ -17,10 +17,10 @@ from rfv.errors import RfvError
 
 
 def register(subparsers) -> None:
-    from rfv.identify.fit import DEFAULT_FIT, REL_SE_MAX
-
     p = subparsers.add_parser("identify", help="estimate model parameters from captures; coefficient bounds for control",
                               description=__doc__.splitlines()[0])
+    from rfv.identify.fit import DEFAULT_FIT, REL_SE_MAX
+
     p.add_argument("captures", nargs="+", metavar="CAPTURE", help="MCAP captures (rfv record) or raw byte files")
     p.add_argument("--params", default="set1", metavar="set1|set2|FILE.toml",
                    help="start parameters; the ones not fitted are held at these values (default set1)")

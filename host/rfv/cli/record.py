@@ -9,6 +9,9 @@ import time
 from rfv.errors import RfvError
 from rfv.transport import DEFAULT_BAUD, ReconnectingPort, baud_rate
 
+#: no linear algebra here: one OpenBLAS thread (rfv.cli._one_blas_thread)
+BLAS_THREADS = 1
+
 HELP = "record a serial link to an MCAP capture (raw bytes + decoded samples)"
 
 
@@ -93,7 +96,9 @@ def run(args) -> int:
     try:
         try:
             while (args.duration is None or time.monotonic() - start < args.duration) and not signalled:
-                data = port.read()
+                # the last read waits only until the end of the duration, not a whole timeout
+                data = port.read(wait=None if args.duration is None
+                                 else start + args.duration - time.monotonic())
                 if data:
                     t_ns = port.receive_ns
                     writer.write_raw(t_ns, data)

@@ -9,6 +9,9 @@ from pathlib import Path
 
 from rfv.cli._paths import add_overwrite
 
+#: no linear algebra here: one OpenBLAS thread (rfv.cli._one_blas_thread)
+BLAS_THREADS = 1
+
 HELP = "rewrite a killed or damaged capture as a closed MCAP file (everything intact in it)"
 
 

@@ -6,6 +6,9 @@ import argparse
 
 from rfv.transport import DEFAULT_BAUD, baud_rate
 
+#: no linear algebra here: one OpenBLAS thread (rfv.cli._one_blas_thread)
+BLAS_THREADS = 1
+
 HELP = "play a capture back: through the live plots, or raw bytes to a serial port"
 
 
@@ -53,7 +56,7 @@ def run(args) -> int:
             written, took = replay_to_port(cap.raw, port, args.speed)
         finally:
             port.close()
-        print(f"wrote {written} bytes ({len(cap.raw.t_ns)} reads, {cap.duration_s:.2f} s "
+        print(f"wrote {written} bytes ({len(cap.raw.t_ns_list)} reads, {cap.duration_s:.2f} s "
               f"recorded) to {args.to_port} in {took:.2f} s")
         return damage_status(cap)
     from rfv.live.qt_check import check_qt

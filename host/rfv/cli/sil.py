@@ -12,7 +12,6 @@ import sys
 
 from rfv.cli._paths import add_overwrite, atomic_output, output_file
 from rfv.errors import RfvError
-from rfv.sil.air import PROFILE_NAMES
 
 #: Longest finite --duration [s].
 MAX_DURATION_S = 86400.0
@@ -23,10 +22,11 @@ IC_OPTIONS = (("--sigma0", "sigma0", "yaw sigma [rad]"), ("--sigma-dot0", "sigma
 
 
 def register(subparsers) -> None:
-    from rfv.sil.scenarios import SCENARIOS
-
     p = subparsers.add_parser("sil", help="run the simulated board onto a pseudo-terminal (or a file)",
                               description=" ".join(__doc__.split("\n\n")[0].split()))
+    from rfv.sil.air import PROFILE_NAMES
+    from rfv.sil.scenarios import SCENARIOS
+
     p.add_argument("--scenario", default="yaw-kick", choices=sorted(SCENARIOS),
                    help="what the vehicle does (default yaw-kick): " +
                         "; ".join(f"{n}: {s.doc}" for n, s in sorted(SCENARIOS.items())))

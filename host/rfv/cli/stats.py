@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 
+#: no linear algebra here: one OpenBLAS thread (rfv.cli._one_blas_thread)
+BLAS_THREADS = 1
+
 HELP = "print link and timing statistics of a capture"
 
 

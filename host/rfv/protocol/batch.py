@@ -18,13 +18,14 @@ its wire type's modular arithmetic, so any value is representable: the coding is
 
 `BatchEncoder` mirrors the C++ encoder's decisions exactly (when a sample no longer fits, the
 predictor and width choices), so both give the same bytes for the same samples.
+
+numpy is imported by the functions that return arrays (decode_batch and the many-frame forms),
+not with the module: the frame search (stream.py) and the encoder need only the layout.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-import numpy as np
 
 from rfv.protocol import codec
 from rfv.protocol import generated as g
@@ -293,6 +294,8 @@ def _descriptor(lay: Layout, payload: bytes) -> tuple[list[int], list[int]]:
 
 def decode_batch(payload: bytes, name: str = "TelemetryBatch") -> DecodedBatch:
     """Decodes one batch payload; CodecError if its length is not the one it implies."""
+    import numpy as np
+
     lay = layout(name)
     if expected_payload_size(payload, name) != len(payload):
         raise codec.CodecError(f"{lay.spec.name}: inconsistent payload of {len(payload)} bytes")
@@ -338,6 +341,8 @@ def decode_batch(payload: bytes, name: str = "TelemetryBatch") -> DecodedBatch:
 
 def _gather(a: np.ndarray, pos: np.ndarray, size: int) -> np.ndarray:
     """Little-endian unsigned values of `size` bytes at positions `pos` of the uint8 array a."""
+    import numpy as np
+
     v = a[pos].astype(np.int64)
     for j in range(1, size):
         v |= a[pos + j].astype(np.int64) << (8 * j)
@@ -347,6 +352,8 @@ def _gather(a: np.ndarray, pos: np.ndarray, size: int) -> np.ndarray:
 def _headers(lay: Layout, a: np.ndarray, p0: np.ndarray):
     """(header fields, predictor per field, width per field) of the batch payloads starting at
     p0 in `a` (each at least header + descriptor bytes long): (N,) arrays, (N, F) arrays."""
+    import numpy as np
+
     hdr = {f.name: _gather(a, p0 + f.offset, f.size) for f in lay.spec.fields}
     nf = len(lay.fields)
     d0 = p0 + lay.header_size
@@ -368,6 +375,8 @@ def expected_payload_sizes(a: np.ndarray, p0: np.ndarray, length: np.ndarray,
                            name: str | int = "TelemetryBatch") -> np.ndarray:
     """expected_payload_size of many payloads at once: payload k is a[p0[k]:p0[k] + length[k]]
     (`a` holds at least header + descriptor bytes from each p0 on)."""
+    import numpy as np
+
     lay = layout(name)
     need = lay.header_size + lay.descriptor_size
     out = np.zeros(p0.size, dtype=np.int64)
@@ -398,6 +407,8 @@ def decode_batches(a: np.ndarray, p0: np.ndarray, name: str | int = "TelemetryBa
     """decode_batch of many consistent batch payloads at once, vectorised over every sample of
     every frame: payload k starts at a[p0[k]] (uint8 array; its length must be the one its
     header implies, as the frame search checks). Equal to concatenating decode_batch's arrays."""
+    import numpy as np
+
     lay = layout(name)
     nf, ti = len(lay.fields), lay.time_index
     a = np.concatenate((a, np.zeros(3, dtype=np.uint8)))  # the 3-byte reads below may run past the end
@@ -458,6 +469,8 @@ def decode_batches(a: np.ndarray, p0: np.ndarray, name: str | int = "TelemetryBa
 
 def _segment_cumsum(x: np.ndarray, start: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """Cumulative sums of the rows of x (R, F) restarted at each frame's first row."""
+    import numpy as np
+
     if x.shape[0] == 0:
         return x.copy()
     c = np.cumsum(x, axis=0)

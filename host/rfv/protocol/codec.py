@@ -16,8 +16,6 @@ import math
 import struct
 from typing import Any
 
-import numpy as np
-
 from rfv.protocol import generated as g
 from rfv.protocol import payload as _payload
 from rfv.protocol.crc import crc16
@@ -30,6 +28,8 @@ class CodecError(ValueError):
 def quantise(spec: g.FieldSpec, value: Any) -> tuple[int | float, bool]:
     """(raw value for the wire, saturated?) for one field's physical value."""
     if spec.type == "f32":
+        import numpy as np  # only the encoder's f32 rounding needs it
+
         with np.errstate(over="ignore"):  # beyond the float range: +-inf, as a C++ float cast gives
             return float(np.float32(value)), False
     scale = spec.scale if spec.scale is not None else 1.0

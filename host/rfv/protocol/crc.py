@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import binascii
 
-import numpy as np
-
 POLY = 0x1021
 INIT = 0xFFFF
 
@@ -31,7 +29,11 @@ def crc16_bitwise(data: bytes) -> int:
     return crc
 
 
-def _table() -> np.ndarray:
+def _table():
+    """The byte-wise table as a read-only numpy uint16 array (built on first use of CRC_TABLE:
+    the per-frame decoder needs no numpy)."""
+    import numpy as np
+
     t = np.zeros(256, dtype=np.uint16)
     for i in range(256):
         c = i << 8
@@ -42,4 +44,8 @@ def _table() -> np.ndarray:
     return t
 
 
-CRC_TABLE = _table()
+def __getattr__(name):
+    if name == "CRC_TABLE":
+        table = globals()["CRC_TABLE"] = _table()
+        return table
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

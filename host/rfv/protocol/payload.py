@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import struct
 
-import numpy as np
-
 from rfv.protocol import generated as g
 
 #: wire type -> numpy dtype string (little-endian)
@@ -41,6 +39,8 @@ def payload_format(spec: g.MessageSpec) -> struct.Struct:
 
 def payload_dtype(spec: g.MessageSpec) -> np.dtype:
     """numpy dtype of a message's fixed payload (a batch message: its header fields)."""
+    import numpy as np
+
     return np.dtype({"names": [f.name for f in spec.fields],
                      "formats": [NP_TYPES[f.type] for f in spec.fields],
                      "offsets": [f.offset for f in spec.fields],

@@ -29,39 +29,18 @@ import numpy as np
 
 from rfv.errors import RfvError
 from rfv.protocol import generated as g
+from rfv.protocol.columns import (BASE_COLUMNS, FLAG_COLUMNS, FLAG_FIELD, TELEMETRY_COLUMNS,  # noqa: F401
+                                  TIMELINE_COLUMNS, TIMELINE_DEFAULTS, UNITS, column_dtype)
 from rfv.protocol.stream import INDEX_SPAN
 from rfv.protocol.timeline import Rows, Timeline
 
 _TEL = g.MESSAGES["Telemetry"]
 _FIELDS = {f.name: f for f in _TEL.fields}
-_FLAG_FIELD = next(f for f in _TEL.fields if f.bits == "TelemetryFlags")
+_FLAG_FIELD = FLAG_FIELD
 _TIME = next(f for f in _TEL.fields if f.name == "t_board")
-
-BASE_COLUMNS = ["seq", "t_board", "sigma", "gamma", "alpha", "theta1", "theta2", "wx", "wy", "wz",
-                "sigma_dot", "alpha_dot", "yF_dot", "sigma_dot_odom", "flags"]
-FLAG_COLUMNS = [name for name, _ in sorted(g.BITS[_FLAG_FIELD.bits].items(), key=lambda kv: kv[1])]
-#: appended after `boot`: sample index, samples lost before the row, unresolved-gap flag,
-#: decimation of the row (tables written before these columns existed read them as defaults)
-TIMELINE_COLUMNS = ["index", "lost", "unresolved", "decimation"]
-TIMELINE_DEFAULTS = {"index": -1, "lost": 0, "unresolved": 0, "decimation": 1}
-TELEMETRY_COLUMNS = (BASE_COLUMNS + [f.name for f in _TEL.fields if f.name not in BASE_COLUMNS]
-                     + FLAG_COLUMNS + ["boot"] + TIMELINE_COLUMNS)
 _RESTART_BIT = g.BITS[_FLAG_FIELD.bits]["streaming_restarted"]
 
-
-def _column_dtype(name: str) -> str:
-    if name in ("seq", "boot", "index", "lost", "decimation"):
-        return "<i8"
-    if name == "unresolved":
-        return "u1"
-    if name in FLAG_COLUMNS or name == _FLAG_FIELD.name:
-        return "u1"
-    f = _FIELDS[name]
-    return "<f8" if (f.scale is not None or f.type == "f32") else "<i8"
-
-
-TELEMETRY_DTYPE = np.dtype([(c, _column_dtype(c)) for c in TELEMETRY_COLUMNS], align=True)
-UNITS = {c: (_FIELDS[c].unit if c in _FIELDS else "") for c in TELEMETRY_COLUMNS}
+TELEMETRY_DTYPE = np.dtype([(c, column_dtype(c)) for c in TELEMETRY_COLUMNS], align=True)
 
 
 def boot_index(flags: np.ndarray, index: np.ndarray | None = None) -> np.ndarray:

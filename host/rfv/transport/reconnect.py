@@ -83,14 +83,22 @@ class ReconnectingPort:
         self._lost_ns = None
         self._emit("reopened", f"{self.baud} baud 8N1", gap_s=gap)
 
-    def read(self, max_bytes: int = 65536) -> bytes:
-        """Bytes received since the last call (waits at most the read timeout for the first)."""
+    def read(self, max_bytes: int = 65536, wait: float | None = None) -> bytes:
+        """Bytes received since the last call (waits at most the read timeout for the first;
+        `wait` [s], if shorter: at most that, e.g. for the last read before a deadline)."""
         if self._serial is None:
             self._try_reopen()
             if self._serial is None:
                 return b""
         try:
-            data = self._serial.read(1)
+            if wait is not None and wait < self.timeout:
+                self._serial.timeout = max(wait, 0.0)
+                try:
+                    data = self._serial.read(1)
+                finally:
+                    self._serial.timeout = self.timeout
+            else:
+                data = self._serial.read(1)
             if data:
                 waiting = self._serial.in_waiting
                 if waiting:
