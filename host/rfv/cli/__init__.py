@@ -39,8 +39,9 @@ def _named_command(argv: list[str] | None, names: list[str]) -> str | None:
     return None
 
 
-class _Named(Exception):
-    """Ends a command's register() once it has named its parser (see _SummaryParsers)."""
+class _Named(BaseException):
+    """Ends a command's register() once it has named its parser (see _SummaryParsers); a
+    BaseException, so that no `except Exception` in a register() can swallow it."""
 
 
 class _SummaryParsers:
