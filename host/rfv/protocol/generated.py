@@ -9,7 +9,7 @@ and docs/protocol.md.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from typing import NamedTuple
 
 DEFINITION_SHA256 = "f6b9d9b33f153c2d2723475ad3a8d8bdedc1913bea8fe743cb21fdf3cfddb84d"
 PROTOCOL_VERSION = 1
@@ -33,8 +33,9 @@ LINK = {
 }
 
 
-@dataclass(frozen=True)
-class FieldSpec:
+# The specs are NamedTuples: immutable, compared and hashed by value like frozen dataclasses,
+# and about 1 ms cheaper each to define at import (every command imports this module).
+class FieldSpec(NamedTuple):
     """One payload field. Physical value = raw * scale (scale None: the raw integer)."""
 
     name: str
@@ -53,8 +54,7 @@ class FieldSpec:
     doc: str
 
 
-@dataclass(frozen=True)
-class BatchSpec:
+class BatchSpec(NamedTuple):
     """How a batch message carries samples of another message (rfv.protocol.batch)."""
 
     sample: str  # the sample message
@@ -65,8 +65,7 @@ class BatchSpec:
     first_size: int  # bytes of the first sample (its payload without the time field)
 
 
-@dataclass(frozen=True)
-class MessageSpec:
+class MessageSpec(NamedTuple):
     name: str
     id: int
     direction: str
