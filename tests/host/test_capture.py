@@ -75,6 +75,26 @@ def test_standard_mcap_reader_reads_channels_and_json_schemas(tmp_path):
         assert summary.statistics.channel_message_counts[chans["/rfv/status"].id] == 2
 
 
+def test_a_recording_without_data_syncs_twice(tmp_path, monkeypatch):
+    """The header is written but not fsync'ed (nothing is recorded yet), the "opened" event is
+    fsync'ed, the "closed" event goes to the OS and close() fsyncs it with the summary: two
+    fsyncs for a recording that received nothing, and the file reads complete."""
+    calls = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(fd), real_fsync(fd)))
+    path = tmp_path / "empty.mcap"
+    w = CaptureWriter(str(path))
+    assert calls == [] and path.stat().st_size > 0  # the header is in the file
+    w.write_event(LinkEvent("opened", time.time_ns(), "loop://", "230400 baud 8N1"))
+    assert len(calls) == 1
+    w.write_event(LinkEvent("closed", time.time_ns(), "loop://"))
+    assert len(calls) == 1
+    w.close()
+    assert len(calls) == 2
+    cap = read_capture(str(path))
+    assert cap.state == "complete" and [e.kind for e in cap.link_events] == ["opened", "closed"]
+
+
 def test_publish_time_follows_the_board_clock(tmp_path):
     path = tmp_path / "c.mcap"
     record_bytes(path, stream_bytes(1000), piece=320)

@@ -114,3 +114,29 @@ def test_pyserial_error_on_unplug_is_not_raised_to_the_reader(pty_pair):
     assert port.write(b"x") == 0
     port.close()
     assert serial.VERSION  # pyserial is what opened it
+
+
+def test_read_waits_at_most_the_time_asked():
+    """read(wait=...) shorter than the read timeout bounds that read (the last read before a
+    recording's --duration ends), and the port keeps its own timeout for the next reads."""
+    port = ReconnectingPort("loop://", timeout=0.05)
+    ser = port.serial
+    seen = []
+    plain_read = ser.read
+
+    def spy(n=1):
+        seen.append(ser.timeout)
+        return plain_read(n)
+
+    ser.read = spy
+    try:
+        assert port.read(wait=0.004) == b""
+        assert port.read() == b""
+        assert port.read(wait=1.0) == b""  # longer than the timeout: the timeout
+        assert port.read(wait=-0.01) == b""  # the deadline has passed: do not wait
+        assert seen == [0.004, 0.05, 0.05, 0.0]
+        assert ser.timeout == 0.05
+        ser.write(b"abc")
+        assert port.read(wait=0.004) == b"abc"
+    finally:
+        port.close()
