@@ -58,10 +58,13 @@ def _packets_per_cycle(states: np.ndarray) -> np.ndarray:
 
 @pytest.mark.slow
 def test_cycle_cost(tmp_path):
+    # the recording `rfv firmware emulate --scenario NAME --fault F` makes (its figures are these)
+    from rfv.cli._emulate import record_scenario
+
     image = em.ensure_image()
     runs = []
     for name, fault, duration in SIM_RUNS:
-        path = em.record_scenario(name, tmp_path / f"{name}-{fault}.ticks", duration, fault)
+        path = record_scenario(name, tmp_path / f"{name}-{fault}.ticks", duration, fault)
         runs.append((f"sim {name} {fault}", name, fault, path))
     import tickgen as gen
     for name, sc in gen.SCENARIOS.items():
