@@ -24,9 +24,9 @@ bool collective_range(const double m[4], const double col[4], double cap, double
     return lo <= hi + 1e-12;
 }
 
-// collective_range(m, col, cap) != false, stopping at the first rotor that empties the range:
-// the range only narrows rotor by rotor, so the answer is the same, and the bisection below
-// (half of its steps land on infeasible points) is cheaper.
+// What collective_range(m, col, cap) returns, without the range: it stops at the first rotor
+// that empties the range, which only narrows rotor by rotor, so the answer is the same and the
+// bisection below (about half of its steps land on infeasible points) is cheaper.
 bool collective_feasible(const double m[4], const double col[4], double cap) {
     double lo = 0.0, hi = cap;
     for (int i = 0; i < 4; ++i) {
