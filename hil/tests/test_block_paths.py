@@ -277,3 +277,19 @@ def test_block_size_does_not_change_the_stream(case):
         b.close()
     assert outs[0] == outs[1] == outs[2]
     assert len(outs[0][3]) >= 2 and outs[0][4] > 900  # commands to the sensor, its output streamed
+
+
+def test_prepare_changes_nothing_simulated():
+    """SimBoard.prepare (what rfv.sil.runner calls before its clock starts: the first block
+    planned, the compiled code loaded) leaves the run's bytes, truth and state as they are."""
+    from rfv.sil.board import SimBoard
+    outs = []
+    for prepared in (False, True):
+        b = SimBoard(_chunk_case("802.15.4-api"))
+        if prepared:
+            b.prepare()
+            b.prepare()
+        data = b.run(0.8) + b.flush_radio()
+        outs.append((data, b.truth().tobytes(), b.state(), b.clock.state()[:2], b.vn.packets_sent))
+        b.close()
+    assert outs[0] == outs[1] and len(outs[0][0]) > 3000

@@ -385,11 +385,15 @@ class SimBoard:
         return self.radio.board_to_laptop(out, t1)
 
     def prepare(self) -> None:
-        """Plan the first block now (its physics, encoder plans and VN-100 output; the first
-        call also loads the compiled physics), as the first period would: a runner calls this
-        before it starts its clock, so its factor is the run's, not the process's start."""
+        """Plan the first block now (its physics and encoder plans), as the first period would,
+        and load the compiled code the block path calls (physics, encoder plans, tick records):
+        a runner calls this before it starts its clock, so its factor is the run's, not the
+        process's start. Nothing simulated changes."""
         if not self._rows:
             self._plan_block()
+        if self._enc_plans is not None:  # the compiled tick records loaded (no tick: nothing changes)
+            none = np.empty((0, 2), dtype=np.int64)
+            self.clock.tick_many(np.empty(0), none, none)
 
     def run(self, duration: float) -> bytes:
         """Advance ``duration`` seconds; return all port bytes (for tests and files)."""
