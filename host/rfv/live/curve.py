@@ -23,6 +23,7 @@ import pyqtgraph.functions as fn
 from pyqtgraph.Qt import QtCore, QtGui
 
 _EMPTY = QtCore.QRectF()
+_ANTIALIASING = QtGui.QPainter.RenderHint.Antialiasing
 
 
 class FastCurve(pg.GraphicsObject):
@@ -38,6 +39,8 @@ class FastCurve(pg.GraphicsObject):
         self.xData = np.zeros(0)
         self.yData = np.zeros(0)
         self.poly = fn.create_qpolygonf(0)
+        self.points = 0  # len(poly)
+        self._xy = np.zeros((0, 2))  # the polygon's memory as a numpy (points, 2) array
 
     @property
     def pen(self) -> QtGui.QPen:
@@ -50,12 +53,12 @@ class FastCurve(pg.GraphicsObject):
         """Show the points (x[i], y[i]) (float arrays of equal length, finite)."""
         self.xData, self.yData = x, y
         n = len(x)
-        if self.poly.size() != n:
+        if n != self.points:  # a new polygon (and view of its memory) only when n changes
             self.poly = fn.create_qpolygonf(n)
-        if n:
-            xy = fn.ndarray_from_qpolygonf(self.poly)
-            xy[:, 0] = x
-            xy[:, 1] = y
+            self._xy = fn.ndarray_from_qpolygonf(self.poly) if n else np.zeros((0, 2))
+            self.points = n
+        self._xy[:, 0] = x
+        self._xy[:, 1] = y
 
     def dataBounds(self, ax: int, frac: float = 1.0, orthoRange=None):  # noqa: N802
         d = self.xData if ax == 0 else self.yData
@@ -132,12 +135,12 @@ class PlotLayer(pg.GraphicsObject):
     def paint(self, p, *args) -> None:
         # the view does not restore the painter between items (DontSavePainterState): set
         # everything this paint depends on
-        p.setRenderHint(p.RenderHint.Antialiasing, False)
-        grid = self._grid_lines()
+        p.setRenderHint(_ANTIALIASING, False)
+        grid = self._grid if self._grid is not None else self._grid_lines()
         if grid:
             p.setPen(self._grid_pen)
             p.drawLines(grid)
         for c in self.curves:
-            if c.poly.size() >= 2 and c.isVisible():
-                p.setPen(c.pen)
+            if c.points >= 2 and c.isVisible():
+                p.setPen(c._pen)
                 p.drawPolyline(c.poly)

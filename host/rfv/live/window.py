@@ -395,6 +395,15 @@ class LiveWindow(QtWidgets.QMainWindow):
             self._labels.append(label)
             self.plots.append(p)
         self.plots[0].sigXRangeChanged.connect(self._zoomed_while_paused)
+        # the measured curves with their row in what is drawn and their offset (the flags)
+        self._measured = [(self.curves[c], _ROW[c], FLAG_OFFSET.get(c, 0.0)) for c in _ROW]
+        # the plots whose y range follows the data (not the flags plot), and their curves'
+        # rows, concatenated, for one reduceat over all plots
+        fit = [(k, [_ROW[c] for c, _, _ in spec.curves]) for k, spec in enumerate(PLOTS) if spec.unit]
+        self._fit_plots = [k for k, _ in fit]
+        self._fit_items = [self.plots[k] for k, _ in fit]
+        self._fit_order = np.array([r for _, rows in fit for r in rows])
+        self._fit_starts = np.cumsum([0] + [len(rows) for _, rows in fit[:-1]])
         flags_plot = self.plots[-1]
         flags_plot.setYRange(-0.3, 3.3, padding=0)
         flags_plot.getAxis("left").setTicks([[(0, "stale"), (1, "fresh"), (2, "air"),
@@ -501,10 +510,11 @@ class LiveWindow(QtWidgets.QMainWindow):
         self._drawn_key = key
         lo, hi = self._show(x, y)
         ref = self._draw_reference(self._shown) if n_ref else {}
-        for k, (p, spec) in enumerate(zip(self.plots, PLOTS)):
-            if spec.unit and k not in self._manual_y and not p.vb.autoRangeEnabled()[1]:
-                rows = [_ROW[c] for c, _, _ in spec.curves]
-                y0, y1 = float(lo[rows].min()), float(hi[rows].max())
+        # each plot's minimum and maximum over its curves, all plots in one numpy call each
+        plot_lo = np.minimum.reduceat(lo[self._fit_order], self._fit_starts).tolist()
+        plot_hi = np.maximum.reduceat(hi[self._fit_order], self._fit_starts).tolist()
+        for k, p, y0, y1 in zip(self._fit_plots, self._fit_items, plot_lo, plot_hi):
+            if k not in self._manual_y and not p.vb.state["autoRange"][1]:
                 if k in ref:
                     y0, y1 = min(y0, ref[k][0]), max(y1, ref[k][1])
                 self._fit_y(p, y0, y1)
@@ -519,11 +529,7 @@ class LiveWindow(QtWidgets.QMainWindow):
             lo, hi = y.min(axis=1), y.max(axis=1)
         else:
             lo, hi = np.full(y.shape[0], np.inf), np.full(y.shape[0], -np.inf)
-        for column, curve in self.curves.items():
-            k = _ROW.get(column)
-            if k is None:  # a reference curve (_draw_reference)
-                continue
-            off = FLAG_OFFSET.get(column, 0.0)
+        for curve, k, off in self._measured:
             curve.setData(x, y[k] + off if off else y[k])
         for layer in self._layers:
             layer.refresh()
@@ -581,7 +587,7 @@ class LiveWindow(QtWidgets.QMainWindow):
 
     @staticmethod
     def _fit_y(p: pg.PlotItem, lo: float, hi: float) -> None:
-        (y0, y1) = p.vb.viewRange()[1]
+        (y0, y1) = p.vb.state["viewRange"][1]  # what viewRange() copies
         span = max(hi - lo, 1e-3, 1e-3 * max(abs(lo), abs(hi)))
         if lo < y0 or hi > y1 or (y1 - y0) > 3.0 * span:
             p.setYRange(lo - 0.15 * span, hi + 0.15 * span, padding=0)
