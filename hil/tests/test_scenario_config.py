@@ -128,21 +128,23 @@ def test_rfv_sil_command_line_gives_the_same_config():
     np.testing.assert_array_equal(_samples(cfg.body_inputs), _samples(ref.body_inputs))
 
 
-def test_scenario_inputs_reach_the_physics_child_process():
+@pytest.mark.parametrize("name", ["lift-off", "yaw-kick"])
+def test_scenario_inputs_reach_the_physics_child_process(name):
     # lift-off has body inputs: the child process integrates the same thrust ramp (the inputs
-    # pickle), so bytes, truth and the lift-off/touch-down events equal the in-process run's
+    # pickle), so bytes, truth and the lift-off/touch-down events equal the in-process run's;
+    # yaw-kick rolls with no inputs: the child's compiled blocks give the in-process rows
     from rfv.sil.board import SimBoard
 
     out = []
     for parallel in (False, True):
-        b = SimBoard(scenarios.get("lift-off").board_config(seed=2, parallel_physics=parallel))
+        b = SimBoard(scenarios.get(name).board_config(seed=2, parallel_physics=parallel))
         try:
-            data = b.run(0.8)
+            data = b.run(0.8) + b.run(4.5)  # past the first blocks the child integrated ahead
             out.append((data, b.truth(), [(e.kind, e.t) for e in b.plant.events]))
         finally:
             b.close()
     (d0, t0, e0), (d1, t1, e1) = out
-    assert [k for k, _ in e0] == ["lift-off", "touch-down"]
+    assert [k for k, _ in e0] == (["lift-off", "touch-down"] if name == "lift-off" else [])
     assert d1 == d0 and e1 == e0
     np.testing.assert_array_equal(t1, t0)
 

@@ -276,7 +276,7 @@ class SimBoard:
                 blocks = self.worker.next_block()
                 self._t_planned = blocks[-1][-1][0]
                 self.plant.events = self.worker.events
-                arrays.append(None)
+                arrays.append(self.worker.nodes)
             else:
                 t0 = self.plant.t
                 blocks = self.plant.advance_many(self.block, groups[-1][2][-1][-1] if groups else None)

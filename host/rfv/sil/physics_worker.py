@@ -33,11 +33,8 @@ def _child(conn, params: dict, s0, inputs, period, substeps, block, parent_pid=N
     n_events = 0
     try:
         while True:
-            rows = []
-            for _ in range(block):
-                r = plant.advance(last)
-                last = r[-1]
-                rows.append(r)
+            rows = plant.advance_many(block, last)  # the rows of per-period advance(), float for float
+            last = rows[-1][-1]
             ev = [dataclasses.astuple(e) for e in plant.events[n_events:]]
             n_events = len(plant.events)
             conn.send_bytes(np.asarray(rows, dtype=float).tobytes())
@@ -63,11 +60,13 @@ class PhysicsWorker:
         self.shape = (block, substeps + 1, NCOL)
         self.events: list[ModeEvent] = []
         self.t = 0.0
+        self.nodes = None  # the last block's rows as one array (see next_block)
 
     def next_block(self) -> list[list[list[float]]]:
         rows = np.frombuffer(self._conn.recv_bytes(), dtype=float).reshape(self.shape)
         ev, self.t = self._conn.recv()
         self.events += [ModeEvent(*e) for e in ev]
+        self.nodes = rows[:, 1:, :].reshape(-1, NCOL)  # as Plant.advance_many's nodes: each period's rows after its first
         return rows.tolist()
 
     def close(self) -> None:
