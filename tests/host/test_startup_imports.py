@@ -4,7 +4,8 @@ them, no scipy in decode/stats/export (CSV and .mat)/record/replay --to-port, an
 (1-2 s to import) in the lockstep simulated board. Each command also leaves out what it does
 not use: construct (the per-frame encoder's layouts), numpy.ma (np.unique and np.median
 import it), tqdm (shown only for big exports), the MCAP writer (importlib.metadata) where
-nothing is written, the MCAP reader where nothing is read, pyserial where no port is opened,
+nothing is written, the MCAP reader where nothing is read, the official MCAP record classes
+where only reading (rfv.capture.mcap_records parses them), pyserial where no port is opened,
 and numpy where no array is made: record before the first telemetry arrives (the table rows
 of its JSON channels), replay --to-port (it only walks the received messages). Those that
 import numpy run it with one OpenBLAS thread (no thread pool: the process has one thread).
@@ -36,9 +37,10 @@ _WRITER = {"mcap.writer", "importlib.metadata", "rfv.capture.writer"}
 _READER = {"rfv.capture.reader"}
 _PORT = {"serial", "rfv.transport.port", "rfv.transport.reconnect"}
 _ARRAYS = {"numpy", "rfv.protocol.table", "rfv.capture.stream_table"}
-NOT_USED_BY = {"decode": {"mcap"} | _PORT, "stats": _WRITER | _PORT, "export": _WRITER | _PORT,
-               "export .mat": _WRITER | _PORT, "record": _READER | _ARRAYS,
-               "replay": _WRITER | _ARRAYS}
+_RECORDS = {"mcap.records", "mcap.data_stream"}  # the reader parses its records itself
+NOT_USED_BY = {"decode": {"mcap"} | _PORT, "stats": _WRITER | _PORT | _RECORDS,
+               "export": _WRITER | _PORT | _RECORDS, "export .mat": _WRITER | _PORT | _RECORDS,
+               "record": _READER | _ARRAYS, "replay": _WRITER | _ARRAYS | _RECORDS}
 #: what each command does use (so a renamed module cannot make the checks above vacuous)
 USED_BY = {"decode": {"rfv.protocol.bulk", "numpy"},
            "stats": {"rfv.capture.reader", "rfv.protocol.bulk", "numpy"},

@@ -16,7 +16,8 @@
   reports the skipped bytes as damage and goes on.
 
 Chunk contents are pulled out with a struct scan (message indexes are not needed for that), so
-an hour of 500 Hz telemetry reads in seconds. States: "complete" (closed, no damage),
+an hour of 500 Hz telemetry reads in seconds; the other records with rfv.capture.mcap_records
+(the official mcap.records read them the same way, but cost start-up time to import). States: "complete" (closed, no damage),
 "unclosed" (no summary: killed while recording; everything flushed is read), "damaged" (some
 records could not be read; everything else was) and "truncated" (the file ends inside a
 record: everything before it is read). `Capture.damage_report` says what, where (byte offsets
@@ -26,20 +27,23 @@ and host time) and how many samples.
 from __future__ import annotations
 
 import functools
-import io
 import mmap
 import os
 import struct
 import zlib
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, Header, Metadata, Schema
 
 from rfv.capture import topics
+from rfv.capture.mcap_records import (Channel, Chunk, ChunkIndex, read_channel, read_chunk,
+                                      read_chunk_index, read_header, read_metadata, read_schema)
 from rfv.errors import RfvError
 from rfv.transport.events import LinkEvent
+
+if TYPE_CHECKING:  # annotations only: numpy is imported where arrays are made
+    import numpy as np
 
 MAGIC = b"\x89MCAP0\r\n"
 _MSG_HEAD = struct.Struct("<HIQQ")  # channel_id, sequence, log_time, publish_time
@@ -223,7 +227,7 @@ def _read_chunk(mm, pos: int, end: int, check_opcode: bool = True) -> tuple[Chun
     if pos + 9 + length > end:
         raise _Bad("chunk runs past the end of the file")
     try:
-        chunk = Chunk.read(ReadDataStream(io.BytesIO(mm[pos + 9:pos + 9 + length])))
+        chunk = read_chunk(mm[pos + 9:pos + 9 + length])
         if chunk.uncompressed_size > _MAX_CHUNK:
             raise _Bad("implausible chunk size")
         data = _decompress(chunk)
@@ -277,15 +281,15 @@ def _read_summary(mm, size: int):
             op, length = _REC_HEAD.unpack_from(mm, pos)
             if op not in _KNOWN_OPCODES or pos + 9 + length > fpos:
                 raise _Bad(f"bad record at byte {pos}")
-            body = ReadDataStream(io.BytesIO(mm[pos + 9:pos + 9 + length]))
+            body = mm[pos + 9:pos + 9 + length]
             if op == Opcode.CHANNEL:
-                ch = Channel.read(body)
+                ch = read_channel(body)
                 out.channels[ch.id] = ch
             elif op == Opcode.SCHEMA:
-                sc = Schema.read(body)
+                sc = read_schema(body)
                 out.schemas[sc.id] = sc
             elif op == Opcode.CHUNK_INDEX:
-                ci = ChunkIndex.read(body)
+                ci = read_chunk_index(body)
                 if not (len(MAGIC) <= ci.chunk_start_offset
                         and ci.chunk_start_offset + ci.chunk_length <= summary_start):
                     raise _Bad(f"chunk index entry outside the data section at byte {pos}")
@@ -397,10 +401,10 @@ class _Scan:
                 elif ch in kept:
                     kept[ch].append((log_ns, pub_ns, data[body + 22:end]))
             elif op == Opcode.CHANNEL:
-                self.add_channel(Channel.read(ReadDataStream(io.BytesIO(data[body:end]))))
+                self.add_channel(read_channel(data[body:end]))
                 raw_id = self.raw_id
             elif op == Opcode.SCHEMA:
-                sc = Schema.read(ReadDataStream(io.BytesIO(data[body:end])))
+                sc = read_schema(data[body:end])
                 self.cap.schemas.setdefault(sc.id, sc)
 
     def take_chunk(self, data: bytes) -> None:
@@ -495,8 +499,8 @@ class _Scan:
         damaged regions ((start, end, what) with an index, plus the host times around them
         without) and whether the file's tail was lost (nothing readable after the damage)."""
         mm, cap = self.mm, self.cap
-        parsers = {Opcode.CHANNEL: Channel, Opcode.HEADER: Header, Opcode.METADATA: Metadata,
-                   Opcode.SCHEMA: Schema}
+        parsers = {Opcode.CHANNEL: read_channel, Opcode.HEADER: read_header,
+                   Opcode.METADATA: read_metadata, Opcode.SCHEMA: read_schema}
         pos = len(MAGIC)
         regions = []
         tail_cut = False
@@ -518,7 +522,7 @@ class _Scan:
                         self.take_chunk(data)
                 elif op in parsers:
                     try:
-                        rec = parsers[op].read(ReadDataStream(io.BytesIO(mm[pos + 9:pos + 9 + length])))
+                        rec = parsers[op](mm[pos + 9:pos + 9 + length])
                     except Exception as exc:
                         raise _Bad(f"unreadable {Opcode(op).name.lower()} record ({exc})") from None
                     if op == Opcode.CHANNEL:
@@ -596,6 +600,7 @@ class _Scan:
             pos += len(p)
         cap.raw = RawStream(data=b"".join(parts), t_ns_list=self.raw_t,
                             starts_list=starts, holes_list=sorted(self.holes))
+
         cap.messages = {self.by_id[i]: v for i, v in self.kept.items()}
         cap.counts = {self.by_id[i]: n for i, n in self.counts.items() if i in self.by_id}
         cap.link_events = [LinkEvent.from_json(d) for _, _, d in cap.messages.get(topics.LINK, [])]

@@ -26,10 +26,14 @@ not with the module: the frame search (stream.py) and the encoder need only the 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from rfv.protocol import codec
 from rfv.protocol import generated as g
 from rfv.protocol import payload as _payload
+
+if TYPE_CHECKING:  # annotations only: numpy is imported where arrays are made
+    import numpy as np
 
 WIDTH_CODE_BITS = 4
 WIDE_CODE = 15  # width code meaning 16 bits

@@ -13,8 +13,12 @@ built on first use (module __getattr__), so commands that only decode never pay 
 from __future__ import annotations
 
 import struct
+from typing import TYPE_CHECKING
 
 from rfv.protocol import generated as g
+
+if TYPE_CHECKING:  # annotations only: numpy is imported where arrays are made
+    import numpy as np
 
 #: wire type -> numpy dtype string (little-endian)
 NP_TYPES = {"u8": "u1", "i8": "i1", "u16": "<u2", "i16": "<i2", "u32": "<u4", "i32": "<i4",
@@ -65,6 +69,7 @@ def payload_struct(spec: g.MessageSpec):
 
     types = {"u8": cs.Int8ul, "i8": cs.Int8sl, "u16": cs.Int16ul, "i16": cs.Int16sl,
              "u32": cs.Int32ul, "i32": cs.Int32sl, "f32": cs.Float32l}
+
     return cs.Struct(*[f.name / types[f.type] for f in spec.fields])
 
 
