@@ -8,16 +8,24 @@ namespace proto {
 
 namespace {
 
-// CRC-16 table of the CCITT polynomial 0x1021 (any init: CCITT-FALSE, XMODEM), built at compile time.
+// CRC-16 tables of the CCITT polynomial 0x1021 (any init: CCITT-FALSE, XMODEM), built at compile
+// time: v[0][x] is the register after the byte x << 8 (the usual one-byte table), v[k][x] the
+// same carried through k more zero bytes, so that four bytes cost four table reads (slicing by
+// four).
 struct CrcTable {
-    uint16_t v[256];
+    uint16_t v[4][256];
     constexpr CrcTable() : v() {
         for (unsigned i = 0; i < 256; ++i) {
             uint16_t c = static_cast<uint16_t>(i << 8);
             for (int k = 0; k < 8; ++k) {
                 c = static_cast<uint16_t>((c & 0x8000u) ? ((c << 1) ^ 0x1021u) : (c << 1));
             }
-            v[i] = c;
+            v[0][i] = c;
+        }
+        for (unsigned k = 1; k < 4; ++k) {
+            for (unsigned i = 0; i < 256; ++i) {
+                v[k][i] = static_cast<uint16_t>((v[k - 1][i] << 8) ^ v[0][v[k - 1][i] >> 8]);
+            }
         }
     }
 };
@@ -26,8 +34,20 @@ constexpr CrcTable kCrcTable{};
 }  // namespace
 
 uint16_t crc16(const uint8_t* data, std::size_t len, uint16_t crc) {
-    for (std::size_t i = 0; i < len; ++i) {
-        crc = static_cast<uint16_t>((crc << 8) ^ kCrcTable.v[((crc >> 8) ^ data[i]) & 0xFFu]);
+    // Four bytes b0..b3 at a time: with x = (crc << 16) ^ (b0 << 24 | b1 << 16 | b2 << 8 | b3),
+    // the register after them is v[3][x >> 24] ^ v[2][x >> 16 & 0xFF] ^ v[1][x >> 8 & 0xFF] ^
+    // v[0][x & 0xFF] (the CRC is linear in the register and the bytes): the same as four byte
+    // steps, the rest byte by byte.
+    const uint8_t* p = data;
+    const uint8_t* const end4 = data + (len & ~std::size_t(3));
+    for (; p != end4; p += 4) {
+        const uint32_t x = (uint32_t(crc) << 16) ^ ((uint32_t(p[0]) << 24) | (uint32_t(p[1]) << 16) |
+                                                     (uint32_t(p[2]) << 8) | p[3]);
+        crc = static_cast<uint16_t>(kCrcTable.v[3][x >> 24] ^ kCrcTable.v[2][(x >> 16) & 0xFFu] ^
+                                    kCrcTable.v[1][(x >> 8) & 0xFFu] ^ kCrcTable.v[0][x & 0xFFu]);
+    }
+    for (; p != data + len; ++p) {
+        crc = static_cast<uint16_t>((crc << 8) ^ kCrcTable.v[0][((crc >> 8) ^ *p) & 0xFFu]);
     }
     return crc;
 }
@@ -160,6 +180,29 @@ bool FrameParser::push(uint8_t byte) {
     return scan();
 }
 
+bool FrameParser::push_some(const uint8_t* data, std::size_t len, std::size_t* used) {
+    if (len == 0) {
+        *used = 0;
+        return false;
+    }
+    if (ready_) {
+        drop(frame_.len + kFrameOverhead);
+        ready_ = false;
+    }
+    // scan() decides nothing on a frame start until its header is complete, and then nothing
+    // until the whole frame is there: the bytes up to there are only stored. A buffered frame
+    // start with a whole header has passed the header checks (scan() drops it otherwise).
+    std::size_t n = 1;
+    if (n_ == 0 ? data[0] == kSync : buf_[0] == kSync) {
+        n = n_ < kHeaderSize ? kHeaderSize - n_ : buf_[1] + kFrameOverhead - n_;
+    }
+    if (n > len) n = len;
+    std::memcpy(buf_ + n_, data, n);
+    n_ += n;
+    *used = n;
+    return scan();
+}
+
 // ------------------------------------------------------------------------------------- XBee
 
 namespace {
@@ -175,6 +218,21 @@ bool put(uint8_t b, bool escaped, uint8_t* out, std::size_t cap, std::size_t* n)
         out[(*n)++] = b;
     }
     return true;
+}
+
+// Sum of data[0..len) modulo 2^32 (the API checksum needs its low byte): four bytes per load,
+// added as two 16-bit lanes (a lane overflows only after 128 words, twice kXbeeMaxRfPayload).
+unsigned byte_sum(const uint8_t* data, std::size_t len) {
+    uint32_t lanes = 0;
+    std::size_t i = 0;
+    for (; i + 4 <= len; i += 4) {
+        uint32_t w;
+        std::memcpy(&w, data + i, 4);
+        lanes += (w & 0x00FF00FFu) + ((w >> 8) & 0x00FF00FFu);
+    }
+    unsigned sum = (lanes & 0xFFFFu) + (lanes >> 16);
+    for (; i < len; ++i) sum += data[i];
+    return sum;
 }
 
 }  // namespace
@@ -195,18 +253,21 @@ std::size_t xbee_transmit_request(const XbeeTxOptions& opt, const uint8_t* rf, s
     head[h++] = opt.radius;
     head[h++] = opt.options;
     std::size_t n = 0;
-    out[n++] = kXbeeStart;
     unsigned sum = 0;
-    for (std::size_t i = 0; i < h; ++i) {
-        if (i >= 2) sum += head[i];
-        if (!put(head[i], opt.escaped, out, cap, &n)) return 0;
-    }
-    if (!opt.escaped) {  // API mode 1: the RF data as it is (the hot path: one batch per request)
-        if (n + rf_len + 1 > cap) return 0;
+    for (std::size_t i = 2; i < h; ++i) sum += head[i];
+    if (!opt.escaped) {  // API mode 1: header and RF data as they are (the hot path: one batch per request)
+        if (1 + h + rf_len + 1 > cap) return 0;
+        out[n++] = kXbeeStart;
+        std::memcpy(out + n, head, h);
+        n += h;
         std::memcpy(out + n, rf, rf_len);
         n += rf_len;
-        for (std::size_t i = 0; i < rf_len; ++i) sum += rf[i];
+        sum += byte_sum(rf, rf_len);
     } else {
+        out[n++] = kXbeeStart;
+        for (std::size_t i = 0; i < h; ++i) {
+            if (!put(head[i], opt.escaped, out, cap, &n)) return 0;
+        }
         for (std::size_t i = 0; i < rf_len; ++i) {
             sum += rf[i];
             if (!put(rf[i], opt.escaped, out, cap, &n)) return 0;
