@@ -72,6 +72,7 @@ else()
       tests/test_xbee_rx.cpp
       tests/test_push_some.cpp
       tests/test_allocation.cpp
+      tests/test_exact_double.cpp
       tests/test_counter16.cpp)
     target_link_libraries(rfv_core_tests PRIVATE rfv_core_static)
     # boards/nucleo_f767zi: its portable counter16.hpp is tested here

@@ -63,6 +63,11 @@ inline int64_t quantise_saturate(double value, double scale, int64_t lo, int64_t
         *sat = true;
         return lo;
     }
+    // q is an integer in [lo, hi]: a 32-bit conversion (one VCVT on the Cortex-M7, whose FPU
+    // has no 64-bit one) gives it exactly wherever the range allows; lo and hi are constants of
+    // the generated call, so only one of these lines remains.
+    if (lo >= INT32_MIN && hi <= INT32_MAX) return static_cast<int32_t>(q);
+    if (lo >= 0 && hi <= static_cast<int64_t>(UINT32_MAX)) return static_cast<uint32_t>(q);
     return static_cast<int64_t>(q);
 }
 // Wrapping quantisation: value / scale reduced modulo span (exact fmod), rounded to nearest
@@ -73,7 +78,9 @@ inline int64_t quantise_wrap(double value, double scale, int64_t lo, int64_t spa
         *sat = true;
         return 0;
     }
-    int64_t q = static_cast<int64_t>(std::nearbyint(std::fmod(r, static_cast<double>(span))));
+    const double f = std::nearbyint(std::fmod(r, static_cast<double>(span)));  // |f| <= span
+    // an integer: converted exactly in 32 bits where |f| <= span < 2^31 (see quantise_saturate)
+    int64_t q = span < INT32_MAX ? static_cast<int32_t>(f) : static_cast<int64_t>(f);
     if (q < lo) q += span;
     if (q >= lo + span) q -= span;
     return q;

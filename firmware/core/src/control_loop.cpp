@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "rfv/control_constants.hpp"
+#include "rfv/exact_double.hpp"
 
 namespace rfv {
 
@@ -81,7 +82,7 @@ void ControlLoop::tick(uint64_t now_us, double dt, const ControlMeas& m, bool co
     const double ramp = arming_.tick(now_us, contact, fresh, ins_fault);
     const bool armed = arming_.armed();
     // reference in effect now
-    double tau = have_ref_ ? double(now_us - ref_us_) * 1e-6 : 0.0;
+    double tau = have_ref_ ? exact_double(now_us - ref_us_) * 1e-6 : 0.0;
     const double tmax = ctl::kLinkTimeoutUs * 1e-6;
     if (tau > tmax) tau = tmax;
     ControlRef r;
@@ -128,7 +129,7 @@ void ControlLoop::fill_status(uint64_t now_us, proto::ControlStatus* s) {
     s->arm_token = arming_.token();
     s->saturation = sat_window_;
     sat_window_ = 0;
-    s->ref_age = have_ref_ ? double(now_us - ref_us_) * 1e-6 : 65.535;
+    s->ref_age = have_ref_ ? exact_double(now_us - ref_us_) * 1e-6 : 65.535;
     s->references = references_;
     s->saturated_ticks = uint16_t(saturated_ticks_ > 0xFFFFu ? 0xFFFFu : saturated_ticks_);
     s->yF_dot_ref = ref_now_.yF_d;

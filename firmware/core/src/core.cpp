@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "rfv/exact_double.hpp"
+
 namespace rfv {
 
 // The driver's InsState is sent as the protocol's (Status.ins_state, a plain cast below): the
@@ -367,7 +369,7 @@ void Core::send_control_status(uint64_t now_us) {
 
 void Core::send_telemetry(uint64_t now_us) {
     proto::Telemetry t;
-    t.t_board = double(now_us) * 1e-6;
+    t.t_board = exact_double(now_us) * 1e-6;
     t.flags = flags_;
     t.gamma = att_.e.gamma;
     t.sigma = att_.e.sigma;
@@ -402,7 +404,7 @@ void Core::send_status(uint64_t now_us) {
     cpu_max_e4_ = 0;
 
     proto::Status s;
-    s.uptime = double(now_us) * 1e-6;
+    s.uptime = exact_double(now_us) * 1e-6;
     s.fw_major = kFwMajor;
     s.fw_minor = kFwMinor;
     s.fw_patch = kFwPatch;

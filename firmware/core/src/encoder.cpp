@@ -1,5 +1,7 @@
 #include "rfv/encoder.hpp"
 
+#include "rfv/exact_double.hpp"
+
 namespace rfv {
 
 namespace {
@@ -39,7 +41,7 @@ int32_t EncoderChannel::update(uint32_t raw) {
 }
 
 double EncoderChannel::angle() const {
-    return double(dir_) * double(counts_) * kTwoPi / double(counts_per_rev_);
+    return double(dir_) * exact_double(counts_) * kTwoPi / double(counts_per_rev_);
 }
 
 double EncoderChannel::rate_from_counts(double counts_per_s) const {

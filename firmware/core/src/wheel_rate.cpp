@@ -1,5 +1,7 @@
 #include "rfv/wheel_rate.hpp"
 
+#include "rfv/exact_double.hpp"
+
 namespace rfv {
 
 void WheelRateEstimator::configure(uint32_t period_us, uint32_t window_max_us) {
@@ -22,7 +24,7 @@ void WheelRateEstimator::reset() {
 double WheelRateEstimator::plain(uint64_t now_us, int64_t position) {
     double r = 0;
     if (have_pos_ && now_us > last_us_)
-        r = double(position - last_pos_) / (double(now_us - last_us_) * 1e-6);
+        r = exact_double(position - last_pos_) / (exact_double(now_us - last_us_) * 1e-6);
     have_pos_ = true;
     last_pos_ = position;
     last_us_ = now_us;
@@ -113,8 +115,8 @@ void WheelRateEstimator::update_window() {
     }
     const int64_t dt = newest.t_ns - hist_[j].t_ns;
     if (dt <= 0) return;
-    const double r = 0.5 * double(newest.x2 - hist_[j].x2) / (double(dt) * 1e-9);
-    const double m = (double(newest.t_ns) + double(hist_[j].t_ns)) * 0.5e-9;
+    const double r = 0.5 * exact_double(newest.x2 - hist_[j].x2) / (exact_double(dt) * 1e-9);
+    const double m = (exact_double(newest.t_ns) + exact_double(hist_[j].t_ns)) * 0.5e-9;
     // Slope from the previous window; needs midpoints apart by a quarter period at least.
     if (have_window_ && m - m_win_ > 0.25e-6 * period_us_) {
         slope_ = (r - r_win_) / (m - m_win_);
@@ -140,8 +142,8 @@ double WheelRateEstimator::extrapolate(int64_t now_ns, uint32_t raw_count) {
     // Extrapolate the last window rate from its midpoint to now (first order, at most two window
     // lengths ahead), through zero if need be: a wheel rocking within one count turns without
     // an edge.
-    double horizon = double(now_ns) * 1e-9 - m_win_;
-    const double max_h = kTurnWindows * double(window_max_ns) * 1e-9;
+    double horizon = exact_double(now_ns) * 1e-9 - m_win_;
+    const double max_h = kTurnWindows * exact_double(window_max_ns) * 1e-9;
     if (horizon > max_h) horizon = max_h;
     double r = r_win_ + slope_ * horizon;
     if (since_ns <= 0) return r;
@@ -150,7 +152,7 @@ double WheelRateEstimator::extrapolate(int64_t now_ns, uint32_t raw_count) {
     // the count it entered, [0, 1] counts beyond the edge moving up, [-1, 0] moving down.
     // Otherwise less than one step either way. The counter bounds it too: it moved |dc|
     // counts (+-1) since the edge.
-    const double tau = double(since_ns) * 1e-9;
+    const double tau = exact_double(since_ns) * 1e-9;
     double lo = -double(step_), hi = double(step_);
     if (step_ == 1 && newest.dir > 0) lo = 0;
     if (step_ == 1 && newest.dir < 0) hi = 0;
