@@ -38,7 +38,7 @@ _READER = {"rfv.capture.reader"}
 _PORT = {"serial", "rfv.transport.port", "rfv.transport.reconnect"}
 _ARRAYS = {"numpy", "rfv.protocol.table", "rfv.capture.stream_table"}
 _RECORDS = {"mcap.records", "mcap.data_stream"}  # the reader parses its records itself
-NOT_USED_BY = {"decode": {"mcap"} | _PORT, "stats": _WRITER | _PORT | _RECORDS,
+NOT_USED_BY = {"decode": {"mcap"} | _WRITER | _PORT, "stats": _WRITER | _PORT | _RECORDS,
                "export": _WRITER | _PORT | _RECORDS, "export .mat": _WRITER | _PORT | _RECORDS,
                "record": _READER | _ARRAYS, "replay": _WRITER | _ARRAYS | _RECORDS}
 #: what each command does use (so a renamed module cannot make the checks above vacuous)
