@@ -343,3 +343,27 @@ def test_record_to_an_unwritable_path(tmp_path, pty_pair):
     open_again = rfv("record", "--port", pty_pair.name, "-o", str(tmp_path / "ok.mcap"),
                      "--duration", "0.2")
     assert open_again.returncode == 0  # the failed run released the port
+
+
+def test_short_recording_is_decoded_into_the_json_channels(tmp_path):
+    """A recording shorter than the decoder's mode-detection window (1200 bytes): its frames are
+    decoded at the end of input and reach /rfv/telemetry and /rfv/status like a long one's."""
+    out = tmp_path / "short.mcap"
+    pty = Pty()
+    data = stream_bytes(20, status_every=10)  # 20 telemetry + 2 status frames, < 1200 bytes
+    assert len(data) < 1200
+    proc = start_recording(pty.name, out, "--duration", "60")
+    pty.release_slave()
+    send_paced(pty.master, data)
+    wait_for(lambda: len(read_capture(out).raw.data) == len(data), 20, "bytes on disk")
+    code, stdout, stderr = finish(proc)
+    pty.close()
+    assert code == 0, stderr
+    cap = read_capture(out)
+    assert cap.raw.data == data
+    assert cap.counts["/rfv/telemetry"] == 20 and cap.counts["/rfv/status"] == 2
+    from rfv.protocol.stream import StreamDecoder
+    dec = StreamDecoder()
+    want = [f.seq for f in dec.feed(data) + dec.finish() if f.name == "Status"]
+    assert [json.loads(m[2])["seq"] for m in cap.messages["/rfv/status"]] == want and len(want) == 2
+    assert "22 frames" in stdout

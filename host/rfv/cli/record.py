@@ -87,6 +87,18 @@ def run(args) -> int:
     old_term = signal.signal(signal.SIGTERM, on_signal)
     old_int = signal.signal(signal.SIGINT, on_signal)
     decoder = StreamDecoder()
+
+    def decoded(t_ns: int, frames) -> int:
+        """Writes decoded frames and marks a board change; returns 1 if there was one."""
+        writer.write_frames(t_ns, frames)
+        note = continuity.frames(t_ns, frames)
+        if not note:
+            return 0
+        writer.write_event(LinkEvent("board", t_ns, args.port, note))
+        print(f"rfv record: warning: {note} (marked in the capture)", file=sys.stderr)
+        return 1
+
+    last_ns = time.time_ns()
     start = time.monotonic()
     last_line = start
     warned = False
@@ -100,16 +112,9 @@ def run(args) -> int:
                 data = port.read(wait=None if args.duration is None
                                  else start + args.duration - time.monotonic())
                 if data:
-                    t_ns = port.receive_ns
+                    t_ns = last_ns = port.receive_ns
                     writer.write_raw(t_ns, data)
-                    frames = decoder.feed(data)
-                    writer.write_frames(t_ns, frames)
-                    note = continuity.frames(t_ns, frames)
-                    if note:
-                        board_changes += 1
-                        writer.write_event(LinkEvent("board", t_ns, args.port, note))
-                        print(f"rfv record: warning: {note} (marked in the capture)",
-                              file=sys.stderr)
+                    board_changes += decoded(t_ns, decoder.feed(data))
                     if (not warned and decoder.frames == 0
                             and port.bytes_received >= WRONG_BAUD_BYTES):
                         warned = True
@@ -128,6 +133,9 @@ def run(args) -> int:
         if signalled:
             stopped_by = "signal"
         port.close()
+        # End of input: frames still held by the decoder (a recording shorter than its mode
+        # detection window, a last frame whose end the port delivered) go to the JSON channels too.
+        board_changes += decoded(last_ns, decoder.finish())
         writer.close()
     except RfvError:
         port.close()
