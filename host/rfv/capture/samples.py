@@ -24,6 +24,20 @@ def message_specs() -> dict:
     return _spec_cache
 
 
+def json_channels() -> list[tuple[str, str, bytes]]:
+    """[(topic, schema name, JSON Schema bytes)] of every JSON channel, /rfv/link first: what a
+    capture records (CaptureWriter) and what the Foxglove server advertises, byte for byte."""
+    from rfv.capture import topics
+
+    def encoded(schema: dict) -> bytes:
+        return json.dumps(schema, indent=1).encode()
+
+    out = [(topics.LINK, topics.LINK_SCHEMA["title"], encoded(topics.LINK_SCHEMA))]
+    for name, schema in json_schemas().items():
+        out.append((topics.topic_for(name), schema["title"], encoded(schema)))
+    return out
+
+
 def json_schemas() -> dict[str, dict]:
     """{message name: JSON Schema (draft 2020-12) of its JSON samples}.
 

@@ -21,7 +21,6 @@ everything flushed; `rfv repair` rewrites it with a summary for tools that need 
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import signal
 import threading
@@ -33,10 +32,6 @@ from rfv import __version__
 from rfv.capture import topics
 from rfv.errors import RfvError
 from rfv.transport.events import LinkEvent
-
-
-def _schema_bytes(schema: dict) -> bytes:
-    return json.dumps(schema, indent=1).encode()
 
 
 _HELD = (signal.SIGINT, signal.SIGTERM)
@@ -151,12 +146,8 @@ class CaptureWriter:
                                        topics.RAW_SCHEMA_TEXT)
         self._channels[topics.RAW] = w.register_channel(
             topics.RAW, topics.RAW_ENCODING, raw_schema, {"doc": "bytes as received"})
-        link_schema = w.register_schema("rfv.LinkEvent", "jsonschema",
-                                        _schema_bytes(topics.LINK_SCHEMA))
-        self._channels[topics.LINK] = w.register_channel(topics.LINK, "json", link_schema)
-        for name, schema in self._samples.json_schemas().items():
-            sid = w.register_schema(schema["title"], "jsonschema", _schema_bytes(schema))
-            topic = topics.topic_for(name)
+        for topic, schema_name, schema in self._samples.json_channels():
+            sid = w.register_schema(schema_name, "jsonschema", schema)
             self._channels[topic] = w.register_channel(topic, "json", sid)
         meta = {"rfv_version": __version__, "start_ns": str(time.time_ns())}
         meta.update(self._samples.protocol_metadata())

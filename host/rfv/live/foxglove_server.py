@@ -18,7 +18,6 @@ The server listens on the loopback address unless told otherwise (no authenticat
 
 from __future__ import annotations
 
-import json
 
 from rfv.capture import topics
 from rfv.errors import RfvError
@@ -60,9 +59,10 @@ class FoxgloveSink:
         self._encoder = samples.SampleEncoder()
         self._context = foxglove.Context()
         self._channels = {}
-        for msg_name, schema in samples.json_schemas().items():
-            self._channels[topics.topic_for(msg_name)] = self._channel(foxglove, topics.topic_for(msg_name), schema)
-        self._channels[topics.LINK] = self._channel(foxglove, topics.LINK, topics.LINK_SCHEMA)
+        for topic, schema_name, schema in samples.json_channels():  # the capture's channels
+            self._channels[topic] = foxglove.Channel(
+                topic, schema=foxglove.Schema(name=schema_name, encoding="jsonschema", data=schema),
+                message_encoding="json", context=self._context)
         try:
             self.server = foxglove.start_server(name=name, host=host, port=port, context=self._context)
         except Exception as exc:  # the SDK raises its own error type for a port in use
@@ -71,13 +71,6 @@ class FoxgloveSink:
         self.port = int(self.server.port)
         self.messages = 0
         self._closed = False
-
-    def _channel(self, foxglove, topic: str, schema: dict):
-        # the same bytes as the capture's schema records (CaptureWriter._schema_bytes)
-        data = json.dumps(schema, indent=1).encode()
-        return foxglove.Channel(topic, schema=foxglove.Schema(name=schema["title"], encoding="jsonschema",
-                                                              data=data),
-                                message_encoding="json", context=self._context)
 
     @property
     def url(self) -> str:
