@@ -140,3 +140,34 @@ def test_read_waits_at_most_the_time_asked():
         assert port.read(wait=0.004) == b"abc"
     finally:
         port.close()
+
+
+def test_socket_read_takes_everything_waiting_in_one_call():
+    """pyserial's socket:// in_waiting says only readable (1) or not: a read returns all the bytes
+    the socket holds, not 2 of them, so a recording over a socket keeps up with the board."""
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    port = ReconnectingPort(f"socket://127.0.0.1:{server.getsockname()[1]}", timeout=0.5)
+    conn, _ = server.accept()
+    try:
+        data = bytes(range(256)) * 20  # 5120 bytes
+        conn.sendall(data)
+        wait_for(lambda: _socket_holds(port, len(data)), 5, "bytes in the socket")
+        got = port.read(65536)
+        assert got == data  # one call: everything waiting
+        assert port.read(100, wait=0.01) == b""
+        conn.sendall(b"\x7e" * 300)
+        assert port.read(100) + port.read(100, wait=0.2) + port.read(100, wait=0.2) == b"\x7e" * 300
+    finally:
+        port.close()
+        conn.close()
+        server.close()
+
+
+def _socket_holds(port, n: int) -> bool:
+    import select
+    sock = port._serial._socket
+    if not select.select([sock], [], [], 0)[0]:
+        return False
+    return len(sock.recv(n, socket.MSG_PEEK)) >= n

@@ -12,6 +12,11 @@ from rfv.transport.events import LinkEvent
 from rfv.transport.port import DEFAULT_BAUD, open_port
 
 
+def _is_socket(port) -> bool:
+    """A port opened from a socket:// URL (pyserial's protocol_socket handler)."""
+    return type(port).__module__ == "serial.urlhandler.protocol_socket"
+
+
 class ReconnectingPort:
     """Byte source over `open_port` that reopens `port` after it disappears.
 
@@ -100,15 +105,26 @@ class ReconnectingPort:
             else:
                 data = self._serial.read(1)
             if data:
-                waiting = self._serial.in_waiting
-                if waiting:
-                    data += self._serial.read(min(waiting, max_bytes - 1))
+                data += self._rest(max_bytes - 1)
         except (serial.SerialException, OSError) as exc:
             self._lose(exc)
             return b""
         self.receive_ns = time.time_ns()
         self.bytes_received += len(data)
         return data
+
+    def _rest(self, max_bytes: int) -> bytes:
+        """What else the port holds now, without waiting. A serial port, pty or loop:// counts
+        its waiting bytes (in_waiting); pyserial's socket:// reports only readable or not (1 or
+        0), so a socket is read with a zero timeout instead: all it holds in one call."""
+        if not _is_socket(self._serial):
+            waiting = self._serial.in_waiting
+            return self._serial.read(min(waiting, max_bytes)) if waiting else b""
+        self._serial.timeout = 0
+        try:
+            return self._serial.read(max_bytes)
+        finally:
+            self._serial.timeout = self.timeout
 
     def write(self, data: bytes) -> int:
         """Send bytes to the board; returns 0 (and reports the loss) if the port is gone."""
