@@ -42,6 +42,12 @@ data = stream_bytes(3000)
 main = threading.main_thread().ident
 for s in (signal.SIGINT, signal.SIGTERM):
     signal.signal(s, interrupt)
+
+def second_signal(fire, delay, sig):
+    fire.wait()
+    time.sleep(delay)
+    signal.pthread_kill(main, sig)
+
 written = {}
 for i in range(40):
     sig = rng.choice([signal.SIGINT, signal.SIGTERM])
@@ -51,7 +57,12 @@ for i in range(40):
     dec = StreamDecoder()
     # to the main thread, as the kernel delivers them to a single-threaded recorder
     first = threading.Timer(rng.uniform(0.005, 0.06), signal.pthread_kill, (main, sig))
-    second = threading.Timer(rng.uniform(0.0, 0.004), signal.pthread_kill, (main, sig))
+    # The second signal's thread is started here and only waits for `fire`: started in the
+    # handler, its own start-up could be cut by the signal it sends (a KeyboardInterrupt inside
+    # Thread.start, a fault of this harness, not of the writer).
+    fire = threading.Event()
+    second = threading.Thread(target=second_signal, args=(fire, rng.uniform(0.0, 0.004), sig))
+    second.start()
     first.start()
     n = 0
     try:
@@ -65,7 +76,7 @@ for i in range(40):
                 w.write_frames(t, dec.feed(piece))
                 n += 1
         except KeyboardInterrupt:
-            second.start()  # a second Ctrl-C while the file is being closed
+            fire.set()  # a second Ctrl-C while the file is being closed
             w.close()
             second.join()
             time.sleep(0.02)  # let it be delivered here
