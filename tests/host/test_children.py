@@ -105,3 +105,36 @@ def test_sigterm_ends_a_command_running_the_qt_window(tmp_path):
     assert proc.returncode == 143, err
     assert err.strip().splitlines()[-1] == "rfv replay: terminated" and "Traceback" not in err
     assert out.startswith("replayed ")
+
+
+def test_physics_child_failure_is_one_error_line():
+    """The physics child killed, or its integration raising: the parent gets an RfvError naming
+    what happened (one line from rfv sil), not a bare EOFError or the child's traceback."""
+    import functools
+    import operator
+
+    from rfv.errors import RfvError
+    from rfv.model.params import load_params
+    from rfv.sil import scenarios
+    from rfv.sil.physics_worker import PhysicsWorker
+
+    sc = scenarios.get("yaw-kick")
+    p = load_params(sc.params)
+    worker = PhysicsWorker(p, sc.s0(), sc.inputs_for(p), 0.002, 1, 25)
+    try:
+        assert len(worker.next_block()) == 25
+        os.kill(worker.proc.pid, signal.SIGKILL)
+        worker.proc.join(10)
+        with pytest.raises(RfvError, match=rf"physics child process \(pid {worker.proc.pid}\) ended "
+                                           r"unexpectedly \(exit code -9\)"):
+            for _ in range(100):  # the blocks already in the pipe come first
+                worker.next_block()
+    finally:
+        worker.close()
+    bad = functools.partial(operator.truediv, 1.0)  # inputs(t) = 1 / t: raises at t = 0
+    worker = PhysicsWorker(p, sc.s0(), bad, 0.002, 1, 25)
+    try:
+        with pytest.raises(RfvError, match="physics child process failed: ZeroDivisionError: float division by zero"):
+            worker.next_block()
+    finally:
+        worker.close()

@@ -17,6 +17,7 @@ import pickle
 
 import numpy as np
 
+from rfv.errors import RfvError
 from rfv.sil.plant import TRUTH_COLUMNS, ModeEvent, Plant
 
 NCOL = len(TRUTH_COLUMNS)
@@ -41,6 +42,12 @@ def _child(conn, params: dict, s0, inputs, period, substeps, block, parent_pid=N
             conn.send((ev, plant.t))
     except (BrokenPipeError, EOFError, KeyboardInterrupt):
         pass
+    except Exception as exc:  # e.g. an input function that raises: the parent says it in one line
+        try:
+            conn.send_bytes(b"")  # an empty block marks an error; the message follows
+            conn.send(f"{type(exc).__name__}: {exc}")
+        except OSError:
+            pass
 
 
 class PhysicsWorker:
@@ -63,8 +70,17 @@ class PhysicsWorker:
         self.nodes = None  # the last block's rows as one array (see next_block)
 
     def next_block(self) -> list[list[list[float]]]:
-        rows = np.frombuffer(self._conn.recv_bytes(), dtype=float).reshape(self.shape)
-        ev, self.t = self._conn.recv()
+        """The next block of truth rows; RfvError if the child failed or ended."""
+        try:
+            data = self._conn.recv_bytes()
+            if not data:
+                raise RfvError(f"the physics child process failed: {self._conn.recv()}")
+            ev, self.t = self._conn.recv()
+        except (EOFError, OSError):
+            self.proc.join(timeout=2)
+            raise RfvError(f"the physics child process (pid {self.proc.pid}) ended unexpectedly "
+                           f"(exit code {self.proc.exitcode})") from None
+        rows = np.frombuffer(data, dtype=float).reshape(self.shape)
         self.events += [ModeEvent(*e) for e in ev]
         self.nodes = rows[:, 1:, :].reshape(-1, NCOL)  # as Plant.advance_many's nodes: each period's rows after its first
         return rows.tolist()
