@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from rfv.protocol import generated as g
-from rfv.protocol.table import TELEMETRY_DTYPE, frame_rows, telemetry_table, unwrap_counts
+from rfv.protocol.table import (TELEMETRY_DTYPE, frame_rows, last_batch_index, restart_rows,
+                                telemetry_table, unwrap_counts)
 from rfv.protocol.timeline import Timeline
 
 _TEL = g.MESSAGES["Telemetry"]
 _WRAP = [(f.name, f.span, f.unwrap) for f in _TEL.fields if f.wrap]
 _FLAGS = next(f.name for f in _TEL.fields if f.bits == "TelemetryFlags")
-_RESTART_BIT = g.BITS["TelemetryFlags"]["streaming_restarted"]
 
 
 class TelemetryAccumulator:
@@ -26,13 +26,16 @@ class TelemetryAccumulator:
     telemetry rows (Telemetry frames, and every sample of TelemetryBatch frames), continuous with
     every earlier call: the angles' unwrap and the timeline (board time, seq, index, losses:
     rfv.protocol.timeline) carry over, so the rows equal those of tabling the whole stream at once.
-    `t_host_s`: host receive time of these frames [s] (resolves gaps in Telemetry frames). A row
-    flagged streaming_restarted (board reboot; not the stream's first) starts a new boot segment:
-    `boot` counts up and the unwrap starts afresh there, as in telemetry_table."""
+    `t_host_s`: host receive time of these frames [s] (resolves gaps in Telemetry frames). A board
+    restart (rfv.protocol.table.restart_rows: a row flagged streaming_restarted, not the stream's
+    first, or a batch row whose sample index is behind the previous batch row's, in this call or
+    an earlier one) starts a new boot segment: `boot` counts up and the unwrap starts afresh
+    there, as in telemetry_table. So any split of the stream gives the same rows."""
 
     def __init__(self) -> None:
         self._last: dict[str, tuple[int, int]] | None = None  # angle name -> (wire, unwrapped)
         self._boot = 0  # boot segment of the last row
+        self._last_index: int | None = None  # sample index of the last batch row (restart_rows)
         self._timeline = Timeline()
 
     def feed(self, frames, t_host_s: float | None = None) -> np.ndarray:
@@ -46,9 +49,12 @@ class TelemetryAccumulator:
         n = len(a["seq"])
         if not n:
             return np.zeros(0, dtype=TELEMETRY_DTYPE)
-        restart = (raw[_FLAGS] >> _RESTART_BIT) & 1
+        # the same restarts as telemetry_table's boot segments (flag, or the index went back
+        # from the previous batch row's, also across calls); the stream's first row starts boot 0
+        index = np.asarray(a["index"], dtype=np.int64)
+        restart = restart_rows(raw[_FLAGS], index, self._last_index)
         if self._last is None:
-            restart[0] = 0  # the stream's first row starts boot 0
+            restart[0] = 0
         starts = np.flatnonzero(restart).tolist()
         values = dict(raw)
         last = self._last or {}
@@ -72,14 +78,13 @@ class TelemetryAccumulator:
             values[name] = out
         first_call = self._last is None
         self._last = new_last
-        if first_call:
-            values[_FLAGS] = raw[_FLAGS]
+        last_index, self._last_index = self._last_index, last_batch_index(index, self._last_index)
         t_host = a.get("t_host")
         if t_host_s is not None:
             t_host = np.full(n, t_host_s)
         table = telemetry_table(values, a["seq"], wide=a["wide"], index=a["index"],
                                 decimation=a["decimation"], first=a["first"], t_host=t_host,
                                 timeline=self._timeline, boot0=self._boot, continues=not first_call,
-                                unwrapped=True)
+                                last_index=last_index, unwrapped=True)
         self._boot = int(table["boot"][-1])
         return table

@@ -32,7 +32,7 @@ from rfv.protocol.payload import NP_TYPES as _NP_TYPES
 from rfv.protocol.payload import payload_dtype  # noqa: F401 (part of this module's interface)
 from rfv.protocol.crc import CRC_TABLE
 from rfv.arrays import distinct
-from rfv.protocol.stream import _BATCH_FLAGS_OFFSET, DETECT_WINDOW, INDEX_SPAN, RESTART_MASK
+from rfv.protocol.stream import _BATCH_FLAGS_OFFSET, DETECT_WINDOW, RESTART_MASK, index_went_back
 from rfv.protocol.table import telemetry_table
 
 _SIZE_BY_ID = np.full(256, -1, dtype=np.int16)  # fixed-size messages
@@ -367,7 +367,7 @@ def decode_bytes(data: bytes, mode: str = "auto", host_time=None) -> DecodeResul
     if batch_at.size > 1:  # stream.index_went_back: a batch's first index behind the previous one's
         p0 = starts[batch_at] + g.HEADER_SIZE
         first_index = sum(a.take(p0 + b).astype(np.int64) << (8 * b) for b in range(4))
-        back = (np.diff(first_index) % INDEX_SPAN) >= INDEX_SPAN // 2
+        back = index_went_back(first_index[:-1], first_index[1:])
         restart_at = np.union1d(restart_at, batch_at[1:][back])
     if seqs.size > 1:
         steps = (np.diff(seqs.astype(np.int64)) - 1) & 0xFF

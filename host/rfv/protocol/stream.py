@@ -56,10 +56,11 @@ RESTART_MASK = 1 << g.BITS["TelemetryFlags"]["streaming_restarted"]
 INDEX_SPAN = 1 << 32  # a batch's first_index is a u32 (2 ms samples: it wraps after 99 days)
 
 
-def index_went_back(last: int | None, index: int) -> bool:
+def index_went_back(last, index):
     """A batch whose first sample index is behind the previous batch's: the board restarted,
     even when the batch flagged streaming_restarted was lost (a reset that cut an API frame to
-    the XBee costs the module the next frame too, in API mode 1)."""
+    the XBee costs the module the next frame too, in API mode 1). `last` None (no earlier
+    batch) is never a restart; on numpy arrays it works element by element."""
     return last is not None and (index - last) % INDEX_SPAN >= INDEX_SPAN // 2
 _NAME_BY_ID = {m.id: m.name for m in g.MESSAGES.values()}
 MODES = ("auto", "plain", "api", "api_escaped", "api_unescaped")

@@ -31,7 +31,7 @@ from rfv.errors import RfvError
 from rfv.protocol import generated as g
 from rfv.protocol.columns import (BASE_COLUMNS, FLAG_COLUMNS, FLAG_FIELD, TELEMETRY_COLUMNS,  # noqa: F401
                                   TIMELINE_COLUMNS, TIMELINE_DEFAULTS, UNITS, column_dtype)
-from rfv.protocol.stream import INDEX_SPAN
+from rfv.protocol.stream import index_went_back
 from rfv.protocol.timeline import Rows, Timeline
 
 _TEL = g.MESSAGES["Telemetry"]
@@ -43,19 +43,46 @@ _RESTART_BIT = g.BITS[_FLAG_FIELD.bits]["streaming_restarted"]
 TELEMETRY_DTYPE = np.dtype([(c, column_dtype(c)) for c in TELEMETRY_COLUMNS], align=True)
 
 
-def boot_index(flags: np.ndarray, index: np.ndarray | None = None) -> np.ndarray:
-    """Boot segment (0, 1, ...) of each telemetry row from its flags and, for batch rows
-    (`index` >= 0), a sample index behind the previous batch row's (module doc)."""
+def restart_rows(flags: np.ndarray, index: np.ndarray | None = None,
+                 last_index: int | None = None) -> np.ndarray:
+    """1 where a telemetry row restarts the board (module doc), else 0 (int64): flagged
+    streaming_restarted, or a batch row (`index` >= 0) whose sample index went back from the
+    previous batch row's (rfv.protocol.stream.index_went_back). `last_index`: the sample index of
+    the last batch row before these rows (a stream tabled piece by piece), None if there is none.
+    Row 0 is reported as it is; the stream's first row starting boot 0 is the caller's rule."""
     restart = (np.asarray(flags).astype(np.int64) >> _RESTART_BIT) & 1
     if index is not None and restart.size:
         index = np.asarray(index, dtype=np.int64)
         at = np.flatnonzero(index >= 0)
-        if at.size > 1:
-            back = (np.diff(index[at]) % INDEX_SPAN) >= INDEX_SPAN // 2
-            restart[at[1:][back]] = 1
-    if restart.size:
+        prev = index[at] if last_index is None else np.concatenate(([last_index], index[at]))
+        rows = at[1:] if last_index is None else at
+        if prev.size > 1:
+            restart[rows[index_went_back(prev[:-1], prev[1:])]] = 1
+    return restart
+
+
+def last_batch_index(index: np.ndarray | None, last_index: int | None = None) -> int | None:
+    """The sample index of the last batch row (`index` >= 0) among these rows, else `last_index`
+    (what restart_rows needs as `last_index` for the rows that follow)."""
+    if index is not None:
+        at = np.flatnonzero(np.asarray(index) >= 0)
+        if at.size:
+            return int(index[at[-1]])
+    return last_index
+
+
+def boot_index(flags: np.ndarray, index: np.ndarray | None = None, last_index: int | None = None,
+               continues: bool = False) -> np.ndarray:
+    """Boot segment (0, 1, ...) of each telemetry row from restart_rows (module doc), counted
+    from 0. `continues`: the rows continue an earlier piece (whose last batch row's index is
+    `last_index`), so row 0 starts a new segment (boot 1) if it restarts; otherwise row 0 is the
+    stream's first row and starts boot 0."""
+    restart = restart_rows(flags, index, last_index if continues else None)
+    if restart.size and not continues:
         restart[0] = 0
     return np.cumsum(restart)
+
+
 FORMATS = (".csv", ".npz", ".mat")
 
 
@@ -123,26 +150,28 @@ class _Unwrap:
 
 def telemetry_table(raw: Mapping[str, np.ndarray], seq: np.ndarray, *, wide=None, index=None,
                     decimation=None, first=None, t_host=None, timeline: Timeline | None = None,
-                    boot0: int = 0, continues: bool = False, unwrapped: bool = False) -> np.ndarray:
+                    boot0: int = 0, continues: bool = False, last_index: int | None = None,
+                    unwrapped: bool = False) -> np.ndarray:
     """The table from the wire values of consecutive telemetry rows (one array per Telemetry
     field; `seq` the seq of the frame carrying each row). Batch rows also give `wide` (32-bit
     board time), `index`, `decimation` and `first` (first row of its frame); -1 / 1 / True for
     Telemetry rows. `t_host`: host receive time per row [s] (NaN unknown). `timeline`, `boot0`,
-    `continues`: carried state when a stream is tabled piece by piece (stream_table);
+    `continues`, `last_index`: carried state when a stream is tabled piece by piece
+    (stream_table; `last_index` the sample index of the previous pieces' last batch row, so a
+    restart at row 0 is found from the index going back as within a piece: boot_index);
     `unwrapped`: the wrap fields other than t_board are already unwrapped within each boot
     segment (stream_table does it across pieces), so they are taken as they are."""
     n = len(seq)
     table = np.empty(n, dtype=TELEMETRY_DTYPE)  # every column is written below
     neg = np.full(n, -1, dtype=np.int64)
     flags = np.asarray(raw[_FLAG_FIELD.name]).astype(np.uint8)
-    boot = boot_index(flags, index)
-    if continues and n:  # the first row continues the previous piece's segment unless flagged
-        boot = boot - boot[0] + ((flags[0] >> _RESTART_BIT) & 1)
-    boot = boot + boot0
+    # the first row continues the previous piece's segment unless it restarts (restart_rows)
+    boot = boot_index(flags, index, last_index, continues)
     seg = np.zeros(n, dtype=bool)
     if n:
         seg[1:] = np.diff(boot) != 0
-        seg[0] = (not continues) or bool((flags[0] >> _RESTART_BIT) & 1)
+        seg[0] = (not continues) or bool(boot[0])
+    boot = boot + boot0
     rows = Rows(t16=np.asarray(raw[_TIME.name]).astype(np.int64), seq8=np.asarray(seq).astype(np.int64),
                 wide=neg if wide is None else np.asarray(wide, dtype=np.int64),
                 index=neg if index is None else np.asarray(index, dtype=np.int64),
