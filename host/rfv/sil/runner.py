@@ -6,7 +6,8 @@
   a host may close and reopen the port. Opening a port flushes what was buffered (pyserial does
   tcflush), so in lockstep the board first waits for a host to open the port, then paces itself
   by its reader (it writes only while less than 2 KB are unread: nothing is lost and the stream
-  is the same for a seed); in real time a full pty drops bytes (counted), as a USB-serial
+  is the same for a seed). A host that reads nothing for ``stall_s`` (2 s) has gone: its unread
+  bytes are dropped (counted) and lockstep waits for the next host to open the port; in real time a full pty drops bytes (counted), as a USB-serial
   adapter whose host stopped reading would.
 * ``FileSink``: the byte stream to a file (what ``rfv decode`` reads).
 
@@ -17,10 +18,10 @@ lateness of every tick against its deadline is measured and reported as the jitt
 
 from __future__ import annotations
 
-import errno
 import fcntl
 import os
 import select
+import sys
 import termios
 import time
 import tty
@@ -45,6 +46,12 @@ class PtySink:
         self.dropped = 0
         self.written = 0
         self.grace_s = 0.6
+        #: s with bytes waiting and none of them read: the host has gone (closed the port or
+        #: stopped reading; the slave end stays open here, so no hang-up tells it). A blocking
+        #: write then drops the unread bytes instead of waiting for ever.
+        self.stall_s = 2.0
+        self.hosts_lost = 0  # times a blocking write found the host gone
+        self.host_lost = False  # set by such a write; the lockstep loop waits for the next host
 
     def wait_for_host(self, stop=None) -> None:
         """Block until a host has opened and configured the port (pyserial sets its baud rate,
@@ -57,11 +64,9 @@ class PtySink:
                 return
 
     def write(self, data: bytes, block: bool) -> None:
-        if block:
-            # lockstep: pace by the reader. The tty layer keeps only ~4 KB unread, so wait
-            # until the host has read enough (the pty moves bytes asynchronously, hence margin).
-            while self.unread() > 2048:
-                time.sleep(0.0005)
+        if block and not self._room_for_the_host():
+            self.dropped += len(data)
+            return
         view = memoryview(data)
         while view:
             try:
@@ -73,6 +78,29 @@ class PtySink:
                     self.dropped += len(view)
                     return
                 select.select([], [self.master], [], 0.05)
+
+    def _room_for_the_host(self) -> bool:
+        """Lockstep: pace by the reader. The tty layer keeps only ~4 KB unread, so wait until
+        the host has read enough (the pty moves bytes asynchronously, hence margin). False when
+        nothing was read for ``stall_s``: the unread bytes are dropped (counted in ``dropped``),
+        the port's settings are put back so that the next host's open is seen, and
+        ``host_lost`` is set."""
+        waiting, since, pause = self.unread(), time.monotonic(), 0.0005
+        while waiting > 2048:
+            time.sleep(pause)
+            now = self.unread()
+            if now < waiting:  # the host reads
+                waiting, since, pause = now, time.monotonic(), 0.0005
+            elif time.monotonic() - since >= self.stall_s:
+                termios.tcflush(self.slave, termios.TCIFLUSH)
+                termios.tcsetattr(self.slave, termios.TCSANOW, self._attrs)
+                self.dropped += waiting
+                self.hosts_lost += 1
+                self.host_lost = True
+                return False
+            else:
+                pause = min(2 * pause, 0.01)  # a stalled host costs no CPU
+        return True
 
     def read(self) -> bytes:
         try:
@@ -268,3 +296,9 @@ def _lockstep_loop(board, sink, n_ticks, stop, rep) -> None:
         rep.ticks = n
         if out:
             write(out, True)
+            if getattr(sink, "host_lost", False):  # lockstep runs as fast as a host reads: wait for one
+                sink.host_lost = False
+                print(f"rfv sil: the host stopped reading at {n * board.period:.3f} s of board time "
+                      f"({sink.dropped} bytes dropped in all); waiting for a host to open {sink.path}",
+                      file=sys.stderr, flush=True)
+                sink.wait_for_host(stop)
