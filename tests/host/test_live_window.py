@@ -126,3 +126,33 @@ def test_wrong_baud_is_shown_in_the_window(window, qtbot):
     qtbot.waitUntil(lambda: "no valid frames in" in w.health.text(), timeout=10000)
     assert "wrong baud rate? try --baud" in w.health.text()
     assert w.decoder.frames == 0
+
+
+def test_zoom_while_running_draws_the_span_in_view_at_full_resolution(window, qtbot):
+    """Zoomed in on the latest samples while running: every sample in view is drawn (fewer than
+    the plot's bins of 2 pixels), not the whole window's bins of ~4000 / bins samples each."""
+    w, port = window
+    data = stream_bytes(4000)
+    send(port, data, qtbot)
+    qtbot.waitUntil(lambda: w.ring.count == 4000, timeout=20000)
+    qtbot.wait(120)
+    full = w.curves["sigma"]
+    n_full = len(full.xData)
+    assert n_full < 0.5 * 4000  # the whole window is reduced to the plot's width
+    span = (int(w.plots[0].vb.width()) // 4) * PERIOD  # half the plot's bins of samples
+    w.plots[0].setXRange(-span, 0.0, padding=0)
+    qtbot.wait(120)
+    want = decode_bytes(data).telemetry
+    drawn = w.curves["sigma"]
+    x = drawn.xData + w._x_offset
+    t_end = want["t_board"][-1]
+    in_view = want["t_board"] >= t_end - span - 1e-9
+    seen = x >= t_end - span - 1e-9
+    assert in_view.sum() > 20
+    np.testing.assert_array_equal(x[seen], want["t_board"][in_view])
+    np.testing.assert_array_equal(drawn.yData[seen], want["sigma"][in_view])
+    t, _ = w.curve_data("sigma")
+    assert t[0] <= t_end - span and t[-1] == t_end
+    w.plots[0].setXRange(-w.window_s, 0.0, padding=0)  # back to the whole window: reduced again
+    qtbot.wait(120)
+    assert len(w.curves["sigma"].xData) == n_full

@@ -490,7 +490,11 @@ class LiveWindow(QtWidgets.QMainWindow):
         ring = self.ring
         nbins = max(int(self.plots[0].vb.width()) // 2, 25)  # a min and a max per 2 pixels
         n_ref = len(self.reference)
-        key = (ring.count, self.window_s, nbins, n_ref)
+        x_lo, x_hi = self.plots[0].vb.viewRange()[0]
+        # zoomed in while running (mouse wheel, or a zoom kept after resuming): the span in view
+        # is reduced on its own, at the resolution of the plot's width
+        zoom = (x_lo, x_hi) if x_hi - x_lo < 0.98 * self.window_s else None
+        key = (ring.count, self.window_s, nbins, n_ref, zoom)
         if key == self._drawn_key:
             return
         with ring.lock:  # the decimation reads the ring in place (and copies what it keeps)
@@ -500,11 +504,18 @@ class LiveWindow(QtWidgets.QMainWindow):
                 return
             t = view[0]
             start = int(np.searchsorted(t, t[-1] - self.window_s, side="left"))
+            end = m
+            if zoom is not None:
+                start = max(int(np.searchsorted(t, t[-1] + x_lo, side="left")) - 1, start)
+                end = max(min(int(np.searchsorted(t, t[-1] + x_hi, side="right")) + 1, m), start)
             first = ring.count - m + start  # absolute index of the first visible sample
-            x, y = self._decimator.update(t[start:], view[1:_T_HOST, start:], first, nbins)
+            if zoom is None:
+                x, y = self._decimator.update(t[start:], view[1:_T_HOST, start:], first, nbins)
+            else:
+                x, y = decimate(t[start:end], view[1:_T_HOST, start:end], first, bin_size(end - start, nbins))
             if np.may_share_memory(x, view):  # few samples, drawn as they are: not views
                 x, y = x.copy(), y.copy()
-            self._shown_span = (first, ring.count)
+            self._shown_span = (first, ring.count - m + end)
             self._shown_copy = None
             self._x_offset = float(t[-1])
         self._drawn_key = key
