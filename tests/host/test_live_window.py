@@ -156,3 +156,15 @@ def test_zoom_while_running_draws_the_span_in_view_at_full_resolution(window, qt
     w.plots[0].setXRange(-w.window_s, 0.0, padding=0)  # back to the whole window: reduced again
     qtbot.wait(120)
     assert len(w.curves["sigma"].xData) == n_full
+
+
+def test_window_cannot_be_narrower_than_its_plot_grid(window, qtbot):
+    """Resized below the grid's minimum (axes and titles of three columns), the window keeps the
+    grid whole instead of cutting off the right-hand column."""
+    w, _ = window
+    need = w.graphics.ci.minimumWidth()
+    assert 600 < need < 1280
+    w.resize(500, 400)
+    qtbot.wait(50)
+    assert w.graphics.viewport().width() >= need
+    assert w.graphics.ci.geometry().width() <= w.graphics.viewport().width()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import math
 import signal
 import sys
 import threading
@@ -410,6 +411,11 @@ class LiveWindow(QtWidgets.QMainWindow):
                                               (3, "contact")]])
         flags_plot.setMouseEnabled(y=False)
         self.graphics.scene().sigMouseMoved.connect(self._mouse_moved)
+        # the grid of plots has a minimum size (axes, titles); a narrower view would cut off the
+        # right-hand column, so the window cannot be made smaller than it
+        frame = 2 * self.graphics.frameWidth()
+        self.graphics.setMinimumSize(int(math.ceil(self.graphics.ci.minimumWidth())) + frame,
+                                     int(math.ceil(self.graphics.ci.minimumHeight())) + frame)
 
     # -- controls ------------------------------------------------------------------------
     def set_paused(self, paused: bool) -> None:
