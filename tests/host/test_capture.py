@@ -331,3 +331,28 @@ def test_unwritable_path_and_existing_file(tmp_path):
     with pytest.raises(RfvError, match="exists .use --overwrite"):
         CaptureWriter(str(existing))
     assert existing.read_bytes() == b"precious"
+
+
+def test_an_unreadable_header_costs_only_that_record(tmp_path):
+    """Bad UTF-8 in the header's library string: the header is skipped whole (its length is
+    sound) and the metadata record after it (port, baud) is still read; nothing else is lost."""
+    from rfv.capture import CaptureWriter, read_capture
+    from rfv.transport.events import LinkEvent
+    from hostframes import stream_bytes
+
+    path = tmp_path / "hdr.mcap"
+    data = stream_bytes(200)
+    with CaptureWriter(str(path), metadata={"port": "/dev/ttyUSB7", "baud": "230400"}) as w:
+        w.write_event(LinkEvent("opened", time.time_ns(), "/dev/ttyUSB7", "230400 baud 8N1"))
+        w.write_raw(time.time_ns(), data)
+    good = read_capture(str(path))
+    blob = bytearray(path.read_bytes())
+    k = blob.index(b"rfv ")  # the header's library string, "rfv <version>"
+    assert k < 64
+    blob[k + 1] = 0xFF
+    path.write_bytes(bytes(blob))
+    cap = read_capture(str(path))
+    assert cap.metadata["port"] == "/dev/ttyUSB7" and cap.metadata["baud"] == "230400"
+    assert cap.raw.data == data and cap.counts == good.counts
+    assert cap.state == "damaged" and cap.damage.startswith("unreadable header record")
+    assert [(d.samples, d.exact) for d in cap.damages] == [(0, True)]

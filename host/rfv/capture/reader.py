@@ -473,6 +473,7 @@ class _Scan:
             for start, end, what, t0, t1 in regions:
                 n, exact = self.estimate(t0, t1) if t0 and t1 else (None, False)
                 damages.append(Damage(start, end, what, n, exact, t0, t1))
+        damages += [Damage(start, end, what, 0, True) for start, end, what in self.skipped]
         damages += notes
         damages.sort(key=lambda d: d.start)
         cap.damages = damages
@@ -503,6 +504,7 @@ class _Scan:
                    Opcode.METADATA: read_metadata, Opcode.SCHEMA: read_schema}
         pos = len(MAGIC)
         regions = []
+        self.skipped = []  # (start, end, what) of records skipped whole
         tail_cut = False
         good = pos
         while pos < data_end:
@@ -524,7 +526,13 @@ class _Scan:
                     try:
                         rec = parsers[op](mm[pos + 9:pos + 9 + length])
                     except Exception as exc:
-                        raise _Bad(f"unreadable {Opcode(op).name.lower()} record ({exc})") from None
+                        # its framing is sound (opcode and length inside the file): only this
+                        # record is lost, and what follows it is read on (no telemetry is in it)
+                        self.skipped.append((pos, pos + 9 + length,
+                                             f"unreadable {Opcode(op).name.lower()} record ({exc})"))
+                        pos += 9 + length
+                        good = pos
+                        continue
                     if op == Opcode.CHANNEL:
                         self.add_channel(rec)
                     elif op == Opcode.SCHEMA:
