@@ -234,6 +234,7 @@ unsigned byte_sum(const uint8_t* data, std::size_t len) {
     for (; i < len; ++i) sum += data[i];
     return sum;
 }
+static_assert(kXbeeMaxRfPayload <= 512, "byte_sum's 16-bit lanes hold the sum of at most 512 bytes");
 
 }  // namespace
 
