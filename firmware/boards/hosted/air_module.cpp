@@ -2,6 +2,7 @@
 // transmit statuses; and rfv_board_periods_air, the core's periods with this module in the loop.
 // Hosted build only (std::vector; the MCU build has neither this file nor a heap).
 #include "air_module.h"
+#include "period_rules.hpp"
 
 #include <cstring>
 #include <new>
@@ -346,21 +347,11 @@ size_t rfv_board_periods_air(rfv_core* core, rfv_air* air, rfv_board_period_io* 
         io[k].radio_in = nullptr;
         io[k].radio_len = 0;
         status_in.clear();
-        double c = credit - static_cast<double>(got);
-        if (got < static_cast<size_t>(take)) c -= static_cast<double>(static_cast<int64_t>(c));
-        run->radio_credit = c;
+        run->radio_credit = rfv_hosted::credit_after(credit, got, take);
         rfv_air_accept(air, io[k].radio_out, got, run->t_end[k]);
         run->n_packets += rfv_air_advance(air, run->t_end[k], run->packets + run->n_packets,
                                           run->packets_max - run->n_packets);
-        const uint32_t baud = rfv_core_ins_uart_baud(core);
-        const int clear = rfv_core_take_fault_clear(core);
-        if (io[k].ins_n > 0 || baud != run->ins_baud || clear) {
-            run->stop = clear ? RFV_RUN_STOP_FAULT_CLEAR
-                              : (io[k].ins_n > 0 ? RFV_RUN_STOP_INS_TX : RFV_RUN_STOP_INS_BAUD);
-            run->fault_clear = clear ? 1 : 0;
-            run->ins_baud = baud;
-            return k + 1;
-        }
+        if (rfv_hosted::sensor_stop(core, io[k], run)) return k + 1;
     }
     return n;
 }

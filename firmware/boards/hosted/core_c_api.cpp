@@ -10,6 +10,7 @@
 #include "rfv/core.hpp"
 #include "rfv/core_c_api.h"
 #include "board_period.h"
+#include "period_rules.hpp"
 
 struct rfv_core {
     explicit rfv_core(const rfv::Config& c) : core(c) {}
@@ -196,18 +197,8 @@ size_t rfv_board_periods(rfv_core* core, rfv_board_period_io* io, size_t n, rfv_
         io[k].radio_max = static_cast<size_t>(want);
         const size_t got = rfv_board_period(core, &io[k]);
         taken += static_cast<int64_t>(got);
-        double c = credit - static_cast<double>(got);
-        if (got < static_cast<size_t>(want)) c -= static_cast<double>(static_cast<int64_t>(c));
-        run->radio_credit = c;
-        const uint32_t baud = rfv_core_ins_uart_baud(core);
-        const int clear = rfv_core_take_fault_clear(core);
-        if (io[k].ins_n > 0 || baud != run->ins_baud || clear) {
-            run->stop = clear ? RFV_RUN_STOP_FAULT_CLEAR
-                              : (io[k].ins_n > 0 ? RFV_RUN_STOP_INS_TX : RFV_RUN_STOP_INS_BAUD);
-            run->fault_clear = clear ? 1 : 0;
-            run->ins_baud = baud;
-            return k + 1;
-        }
+        run->radio_credit = rfv_hosted::credit_after(credit, got, want);
+        if (rfv_hosted::sensor_stop(core, io[k], run)) return k + 1;
         if (run->stop_after_radio && got > 0 && k + 1 < n) {
             run->stop = RFV_RUN_STOP_RADIO;
             return k + 1;
