@@ -54,9 +54,6 @@ RFV_API size_t rfv_board_period(rfv_core* core, rfv_board_period_io* io);
  *   if radio_n < radio_max: credit -= (whole part of credit)   (the UART idled: capacity lost)
  *
  * It stops early where the board has to act before the next period can run:
- *   - before a period whose take could exceed radio_room (the bytes the board XBee accepts
- *     before it de-asserts CTS, counted over the call; radio_room < 0: no flow control), so
- *     that period is not run (stop = RFV_RUN_STOP_ROOM);
  *   - after a period that produced bytes for the VN-100 (ins_n > 0: the sensor answers them),
  *     changed the VN-100 UART's baud, or asked for the fault record to be erased (the board's
  *     rfv_core_take_fault_clear is made here and reported in fault_clear);
@@ -70,14 +67,12 @@ enum {
     RFV_RUN_STOP_INS_TX = 1,
     RFV_RUN_STOP_INS_BAUD = 2,
     RFV_RUN_STOP_FAULT_CLEAR = 3,
-    RFV_RUN_STOP_ROOM = 4,
-    RFV_RUN_STOP_RADIO = 5
+    RFV_RUN_STOP_RADIO = 5 /* 4 is unused: flow control is the board XBee's (air_module.h) */
 };
 
 typedef struct rfv_board_run {
     double radio_credit;           /* in/out: the radio UART's byte credit [bytes] */
     double radio_bytes_per_period; /* radio_baud / 10 * period */
-    int64_t radio_room;            /* bytes the UART may send in this call (CTS); < 0: no limit */
     uint32_t ins_baud;             /* in: the VN-100 UART baud before; out: after the last period */
     uint8_t fault_clear;           /* out: 1 if the last period run asked to erase the fault record */
     uint8_t stop;                  /* out: RFV_RUN_STOP_* */

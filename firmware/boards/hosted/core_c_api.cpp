@@ -22,7 +22,7 @@ static_assert(sizeof(rfv_control_outputs) == 232, "rfv_control_outputs layout: h
 static_assert(sizeof(rfv_link_state) == 32, "rfv_link_state layout is part of the ABI");
 static_assert(sizeof(void*) != 8 || sizeof(rfv_board_period_io) == 120,
               "rfv_board_period_io layout: host/rfv/firmware/core.py BoardPeriodIO");
-static_assert(sizeof(rfv_board_run) == 32, "rfv_board_run layout: host/rfv/firmware/core.py BoardRun");
+static_assert(sizeof(rfv_board_run) == 24, "rfv_board_run layout: host/rfv/firmware/core.py BoardRun");
 
 #ifdef RFV_STATIC_CORES
 namespace {
@@ -186,17 +186,11 @@ size_t rfv_board_periods(rfv_core* core, rfv_board_period_io* io, size_t n, rfv_
     if (!io || !run) return 0;
     run->stop = RFV_RUN_STOP_NONE;
     run->fault_clear = 0;
-    int64_t taken = 0;
     for (size_t k = 0; k < n; ++k) {
         const double credit = run->radio_credit + run->radio_bytes_per_period;
         const int64_t want = static_cast<int64_t>(credit);  // credit >= 0: truncation = floor
-        if (run->radio_room >= 0 && taken + want > run->radio_room) {
-            run->stop = RFV_RUN_STOP_ROOM;
-            return k;
-        }
         io[k].radio_max = static_cast<size_t>(want);
         const size_t got = rfv_board_period(core, &io[k]);
-        taken += static_cast<int64_t>(got);
         run->radio_credit = rfv_hosted::credit_after(credit, got, want);
         if (rfv_hosted::sensor_stop(core, io[k], run)) return k + 1;
         if (run->stop_after_radio && got > 0 && k + 1 < n) {

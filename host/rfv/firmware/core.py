@@ -96,11 +96,11 @@ class BoardRun(ctypes.Structure):
     """rfv_board_run of firmware/boards/hosted/board_period.h (rfv_board_periods)."""
 
     _fields_ = [("radio_credit", ctypes.c_double), ("radio_bytes_per_period", ctypes.c_double),
-                ("radio_room", ctypes.c_int64), ("ins_baud", ctypes.c_uint32), ("fault_clear", ctypes.c_uint8),
+                ("ins_baud", ctypes.c_uint32), ("fault_clear", ctypes.c_uint8),
                 ("stop", ctypes.c_uint8), ("stop_after_radio", ctypes.c_uint8), ("reserved", ctypes.c_uint8)]
 
 
-assert ctypes.sizeof(BoardRun) == 32
+assert ctypes.sizeof(BoardRun) == 24
 
 #: rfv_board_period_io as a numpy record (x86-64 / aarch64 layout, checked against BoardPeriodIO),
 #: so a run of periods is filled column by column
@@ -473,18 +473,16 @@ class FirmwareCore:
             radio_tx += self.take_radio_tx(radio_max - m)
         return ins_tx, radio_tx
 
-    def periods(self, io: np.ndarray, credit: float, bytes_per_period: float, room: int | None,
-                ins_baud: int, stop_after_radio: bool = False) -> tuple[int, BoardRun]:
+    def periods(self, io: np.ndarray, credit: float, bytes_per_period: float, ins_baud: int,
+                stop_after_radio: bool = False) -> tuple[int, BoardRun]:
         """Periods ``io`` (an array of PERIOD_IO_DTYPE, filled by the caller with the addresses of
         arrays it keeps alive) in one C call (rfv_board_periods, board_period.h): the radio UART's
         credit ``credit`` [bytes] grows by ``bytes_per_period`` a period and sizes each take;
-        ``room``: the bytes the board XBee accepts before CTS drops (None: no flow control);
         ``ins_baud``: the VN-100 UART's baud now; ``stop_after_radio``: stop after a period that
         sent radio bytes. Returns (periods run, the BoardRun after them:
         radio_credit, stop, fault_clear, ins_baud); io's radio_max, ins_n and radio_n are set."""
         r = self._run
         r.radio_credit, r.radio_bytes_per_period = credit, bytes_per_period
-        r.radio_room = -1 if room is None else room
         r.ins_baud = ins_baud
         r.stop_after_radio = 1 if stop_after_radio else 0
         k = self._periods(self._h, io.ctypes.data, len(io), self._run_ptr)

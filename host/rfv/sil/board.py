@@ -621,7 +621,7 @@ class SimBoard:
                 arr = np.frombuffer(rx, dtype=np.uint8)
                 rx_keep.append(arr)
                 io["radio_in"][j], io["radio_len"][j] = arr.ctypes.data, len(rx)
-            k, run = core.periods(io[j:m], self._radio_credit, self.radio_bytes_per_tick, None, self.vn.line_baud,
+            k, run = core.periods(io[j:m], self._radio_credit, self.radio_bytes_per_tick, self.vn.line_baud,
                                   stop_after_radio=statuses)
             self.chunk_stops[run.stop] += 1
             self._radio_credit = run.radio_credit
